@@ -1,0 +1,194 @@
+//! Lees–Edwards boundary conditions for uniform shear (Lees & Edwards 1972, paper Ref. 52).
+//!
+//! Streamwise x, gradient y, vorticity z; the box `[0, L)³` is periodic in x and z. The image
+//! of the box above (y + L) slides with velocity `+γL` in x: its offset is
+//!
+//! ```text
+//! δ(t) = δ0 + γ L t        (mod L)
+//! ```
+//!
+//! so a sphere leaving through the top face (y = L) re-enters at `y − L`, `x − δ`, with
+//! `v_x − γL`, and one leaving through the bottom the other way. The imposed profile is
+//! `u_x(y) = γ (y − L/2)`. Four operations live here: the offset at a time, the wrap of a
+//! sphere crossing a y face, the nearest image of a pair, and the rebase of the clock.
+//!
+//! The offset also sets which cells face each other across the y faces (see `cells.rs`): the
+//! integer `epoch` counts how many cell widths `w` the offset has advanced, and is changed only
+//! by the engine's epoch events, never recomputed from `δ`, so that the neighbour window and the
+//! events agree exactly.
+
+use serde::{Deserialize, Serialize};
+
+use crate::vec3::V3;
+
+/// Lees–Edwards state: box edge, shear, and the image offset.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Boundary {
+    l: f64,
+    /// `γ L`: the velocity jump across a y face.
+    gl: f64,
+    /// Cell width `w = L/M` of the neighbour grid.
+    w: f64,
+    /// Cells per side `M`.
+    m: usize,
+    /// Offset at clock time 0 (since the last rebase), in `[0, L)` right after a rebase.
+    delta0: f64,
+    /// Number of cell widths the offset has passed: `epoch · w ≤ δ(t) < (epoch + 1) w`.
+    epoch: u64,
+}
+
+impl Boundary {
+    /// A boundary for box edge `l`, shear rate `gamma` and a grid of `m` cells per side.
+    pub fn new(l: f64, gamma: f64, m: usize) -> Self {
+        Boundary {
+            l,
+            gl: gamma * l,
+            w: l / m as f64,
+            m,
+            delta0: 0.0,
+            epoch: 0,
+        }
+    }
+
+    /// True when the box is sheared.
+    #[inline(always)]
+    pub fn sheared(&self) -> bool {
+        self.gl != 0.0
+    }
+
+    /// `γL`.
+    #[inline(always)]
+    pub fn gl(&self) -> f64 {
+        self.gl
+    }
+
+    /// The cell shift `k = epoch mod M` of the cells across the y faces.
+    #[inline(always)]
+    pub fn k(&self) -> usize {
+        (self.epoch % self.m as u64) as usize
+    }
+
+    /// The offset at time `t`, reduced by the whole box lengths the epoch count has passed, so
+    /// that `k w ≤ δ_eff(t) ≤ (k + 1) w` up to rounding.
+    #[inline(always)]
+    pub fn delta_eff(&self, t: f64) -> f64 {
+        let wraps = (self.epoch / self.m as u64) as f64;
+        self.delta0 + self.gl * t - wraps * self.l
+    }
+
+    /// Time of the next epoch event, when the offset reaches the next multiple of `w`.
+    pub fn next_epoch_time(&self) -> f64 {
+        if !self.sheared() {
+            return f64::INFINITY;
+        }
+        ((self.epoch + 1) as f64 * self.w - self.delta0) / self.gl
+    }
+
+    /// Advances the epoch count by one (at an epoch event).
+    pub fn advance_epoch(&mut self) {
+        self.epoch += 1;
+    }
+
+    /// Wraps a sphere at time `t` that leaves through a y face in direction `dir` (+1 top, −1
+    /// bottom): shifts y by ∓L, x by ∓δ(t) (then back into `[0, L)`), and `v_x` by ∓γL.
+    pub fn wrap_y(&self, r: &mut V3, v: &mut V3, t: f64, dir: i8) {
+        let s = -f64::from(dir);
+        r[1] += s * self.l;
+        r[0] += s * self.delta_eff(t);
+        v[0] += s * self.gl;
+        r[0] = r[0].rem_euclid(self.l);
+        if r[0] >= self.l {
+            r[0] = 0.0;
+        }
+    }
+
+    /// Turns `dr = r_j − r_i`, `dv = v_j − v_i` (both at time `t`) into those of the nearest
+    /// image of j.
+    #[inline]
+    pub fn nearest_image(&self, dr: &mut V3, dv: &mut V3, t: f64) {
+        let h = 0.5 * self.l;
+        if dr[1] > h {
+            dr[1] -= self.l;
+            dr[0] -= self.delta_eff(t);
+            dv[0] -= self.gl;
+        } else if dr[1] < -h {
+            dr[1] += self.l;
+            dr[0] += self.delta_eff(t);
+            dv[0] += self.gl;
+        }
+        dr[0] -= self.l * (dr[0] / self.l).round();
+        dr[2] -= self.l * (dr[2] / self.l).round();
+    }
+
+    /// Moves the clock origin to `t`: afterwards time `t` is time 0. Keeps `δ0` in `[0, L)`
+    /// and the epoch count consistent with it.
+    pub fn rebase(&mut self, t: f64) {
+        let m = self.m as u64;
+        let wraps = self.epoch / m;
+        self.delta0 = self.delta0 + self.gl * t - wraps as f64 * self.l;
+        self.epoch -= wraps * m;
+    }
+
+    /// Imposed streamwise velocity `u_x(y) = γ (y − L/2)`.
+    #[inline(always)]
+    pub fn profile(&self, y: f64) -> f64 {
+        self.gl / self.l * (y - 0.5 * self.l)
+    }
+
+    /// Box edge `L`.
+    pub fn length(&self) -> f64 {
+        self.l
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crossing_the_top_face_keeps_the_peculiar_velocity() {
+        let b = Boundary::new(10.0, 0.5, 5);
+        let mut r = [3.0, 10.0, 1.0];
+        let mut v = [2.0, 1.0, 0.0];
+        let c_before = v[0] - b.profile(r[1]);
+        b.wrap_y(&mut r, &mut v, 1.3, 1);
+        let c_after = v[0] - b.profile(r[1]);
+        assert!((c_before - c_after).abs() < 1e-12);
+        assert!((r[1] - 0.0).abs() < 1e-12);
+        // x moved by −δ(1.3) = −6.5, modulo L.
+        assert!((r[0] - (3.0 - 6.5f64).rem_euclid(10.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn nearest_image_across_the_sheared_face() {
+        let b = Boundary::new(10.0, 1.0, 5);
+        let t = 0.25; // δ = 2.5
+                      // i near the top, j near the bottom: j's image sits at y + L, x + δ.
+        let ri = [4.0, 9.6, 0.0];
+        let rj = [1.7, 0.3, 0.0];
+        let mut dr = [rj[0] - ri[0], rj[1] - ri[1], 0.0];
+        let mut dv = [0.0; 3];
+        b.nearest_image(&mut dr, &mut dv, t);
+        assert!((dr[1] - 0.7).abs() < 1e-12);
+        assert!((dr[0] - 0.2).abs() < 1e-12);
+        assert!((dv[0] - 10.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rebase_preserves_the_offset() {
+        let mut b = Boundary::new(10.0, 1.0, 5);
+        let t = 37.3;
+        while b.next_epoch_time() <= t {
+            b.advance_epoch();
+        }
+        let before = b.delta_eff(t).rem_euclid(10.0);
+        let k = b.k();
+        b.rebase(t);
+        assert!((b.delta_eff(0.0) - before).abs() < 1e-10);
+        assert_eq!(b.k(), k);
+        assert!(
+            b.delta_eff(0.0) >= k as f64 * 2.0 - 1e-9
+                && b.delta_eff(0.0) <= (k + 1) as f64 * 2.0 + 1e-9
+        );
+    }
+}

@@ -1,0 +1,328 @@
+//! The neighbour grid: `M³` cubic cells of width `w = L/M ≥ d`, each a doubly linked list of
+//! spheres, with the Lees–Edwards shift at the y faces.
+//!
+//! A sphere can only touch spheres in the 27 cells around its own, except across a sheared y
+//! face: there the image row slides by `δ(t)`, and while the offset lies in
+//! `[k w, (k+1) w)` (`k` = [`Boundary::k`]) a cell `cx` of the top row faces the four bottom
+//! cells `cx − k − 2 … cx − k + 1`, and a cell of the bottom row the four top cells
+//! `cx + k − 1 … cx + k + 2`. Each neighbour cell is visited together with the image shift
+//! (position and `v_x`) that brings its spheres next to the centre cell, so small grids
+//! (`M < 4`) simply visit the same cell through several images.
+//!
+//! Besides the full neighbourhood, [`Scan::Face`] visits only the cells that become neighbours
+//! when a sphere moves into an adjacent cell, and [`Scan::EpochColumn`] only the bottom column
+//! that slides into a top cell's window when `k` grows by one.
+
+use crate::boundary::Boundary;
+use crate::vec3::V3;
+
+/// No sphere / end of list.
+pub const NONE: u32 = u32::MAX;
+
+/// Which part of a neighbourhood to visit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scan {
+    /// All neighbour cells.
+    Full,
+    /// The cells that became neighbours after a move by `dir` (±1) along `dim`.
+    Face {
+        /// Axis 0, 1, 2.
+        dim: usize,
+        /// Direction ±1.
+        dir: i8,
+    },
+    /// The column across the top face that entered the window when `k` increased.
+    EpochColumn,
+}
+
+/// The cell lists.
+#[derive(Clone, Debug)]
+pub struct Cells {
+    m: usize,
+    w: f64,
+    l: f64,
+    head: Vec<u32>,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+}
+
+impl Cells {
+    /// An empty grid of `m³` cells over a box of edge `l`, for `n` spheres.
+    pub fn new(m: usize, l: f64, n: usize) -> Self {
+        Cells {
+            m,
+            w: l / m as f64,
+            l,
+            head: vec![NONE; m * m * m],
+            next: vec![NONE; n],
+            prev: vec![NONE; n],
+        }
+    }
+
+    /// Cells per side.
+    #[inline(always)]
+    pub fn m(&self) -> usize {
+        self.m
+    }
+
+    /// Cell width.
+    #[inline(always)]
+    pub fn width(&self) -> f64 {
+        self.w
+    }
+
+    /// Linear index of cell coordinates.
+    #[inline(always)]
+    pub fn index(&self, c: [usize; 3]) -> u32 {
+        ((c[2] * self.m + c[1]) * self.m + c[0]) as u32
+    }
+
+    /// Cell coordinates of a linear index.
+    #[inline(always)]
+    pub fn coords(&self, idx: u32) -> [usize; 3] {
+        let idx = idx as usize;
+        let m = self.m;
+        [idx % m, (idx / m) % m, idx / (m * m)]
+    }
+
+    /// The cell coordinate of a position along one axis, clamped into the grid.
+    #[inline(always)]
+    pub fn coord_of(&self, x: f64) -> usize {
+        let c = (x / self.w).floor();
+        if c < 0.0 {
+            0
+        } else {
+            (c as usize).min(self.m - 1)
+        }
+    }
+
+    /// The cell of a position.
+    pub fn cell_of(&self, r: V3) -> [usize; 3] {
+        [
+            self.coord_of(r[0]),
+            self.coord_of(r[1]),
+            self.coord_of(r[2]),
+        ]
+    }
+
+    /// Lower and upper bound of cell coordinate `c` along an axis.
+    #[inline(always)]
+    pub fn bounds(&self, c: usize) -> (f64, f64) {
+        let lo = c as f64 * self.w;
+        let hi = if c + 1 == self.m {
+            self.l
+        } else {
+            (c + 1) as f64 * self.w
+        };
+        (lo, hi)
+    }
+
+    /// First sphere of a cell.
+    #[inline(always)]
+    pub fn head(&self, cell: u32) -> u32 {
+        self.head[cell as usize]
+    }
+
+    /// Next sphere in the same cell.
+    #[inline(always)]
+    pub fn next(&self, p: u32) -> u32 {
+        self.next[p as usize]
+    }
+
+    /// Puts sphere `p` at the front of `cell`.
+    pub fn insert(&mut self, p: u32, cell: u32) {
+        let h = self.head[cell as usize];
+        self.next[p as usize] = h;
+        self.prev[p as usize] = NONE;
+        if h != NONE {
+            self.prev[h as usize] = p;
+        }
+        self.head[cell as usize] = p;
+    }
+
+    /// Takes sphere `p` out of `cell`.
+    pub fn remove(&mut self, p: u32, cell: u32) {
+        let (pr, nx) = (self.prev[p as usize], self.next[p as usize]);
+        if pr == NONE {
+            self.head[cell as usize] = nx;
+        } else {
+            self.next[pr as usize] = nx;
+        }
+        if nx != NONE {
+            self.prev[nx as usize] = pr;
+        }
+    }
+
+    /// Empties every cell.
+    pub fn clear(&mut self) {
+        self.head.fill(NONE);
+        self.next.fill(NONE);
+        self.prev.fill(NONE);
+    }
+
+    /// Calls `f(cell, shift_r, shift_vx)` for the cells of `scan` around cell `c`: adding the
+    /// shift to a sphere's position (and `shift_vx` to its `v_x`) gives the image next to `c`.
+    /// `t` is the clock time of the shift.
+    #[inline(always)]
+    pub fn for_each_neighbour(
+        &self,
+        c: [usize; 3],
+        scan: Scan,
+        bnd: &Boundary,
+        t: f64,
+        mut f: impl FnMut(u32, V3, f64),
+    ) {
+        let m = self.m as isize;
+        let l = self.l;
+        let sheared = bnd.sheared();
+        let k = bnd.k() as isize;
+        let (cx, cy, cz) = (c[0] as isize, c[1] as isize, c[2] as isize);
+        let (dy_lo, dy_hi) = match scan {
+            Scan::Face { dim: 1, dir } => (dir as isize, dir as isize),
+            Scan::EpochColumn => (1, 1),
+            _ => (-1, 1),
+        };
+        let (dz_lo, dz_hi) = match scan {
+            Scan::Face { dim: 2, dir } => (dir as isize, dir as isize),
+            _ => (-1, 1),
+        };
+        let mut delta = f64::NAN;
+        for dy in dy_lo..=dy_hi {
+            let yy = cy + dy;
+            let qy = yy.div_euclid(m);
+            let ny = yy.rem_euclid(m) as usize;
+            // le = +1 across the top face, −1 across the bottom, 0 inside (or no shear).
+            let le = if sheared { qy } else { 0 };
+            if scan == Scan::EpochColumn && le != 1 {
+                continue;
+            }
+            let (mut x_lo, mut x_hi) = match le {
+                0 => (cx - 1, cx + 1),
+                1 => (cx - k - 2, cx - k + 1),
+                _ => (cx + k - 1, cx + k + 2),
+            };
+            match scan {
+                Scan::Face { dim: 0, dir } if dir > 0 => x_lo = x_hi,
+                Scan::Face { dim: 0, .. } | Scan::EpochColumn => x_hi = x_lo,
+                _ => {}
+            }
+            let (sx0, svx) = if le != 0 {
+                if delta.is_nan() {
+                    delta = bnd.delta_eff(t);
+                }
+                (le as f64 * delta, le as f64 * bnd.gl())
+            } else {
+                (0.0, 0.0)
+            };
+            let sy = qy as f64 * l;
+            for dz in dz_lo..=dz_hi {
+                let zz = cz + dz;
+                let nz = zz.rem_euclid(m) as usize;
+                let sz = zz.div_euclid(m) as f64 * l;
+                for xx in x_lo..=x_hi {
+                    let nx = xx.rem_euclid(m) as usize;
+                    let sx = sx0 + xx.div_euclid(m) as f64 * l;
+                    f(self.index([nx, ny, nz]), [sx, sy, sz], svx);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn visited(cells: &Cells, c: [usize; 3], scan: Scan, bnd: &Boundary) -> Vec<(u32, [i64; 3])> {
+        let mut out = Vec::new();
+        cells.for_each_neighbour(c, scan, bnd, 0.0, |cell, s, _| {
+            out.push((
+                cell,
+                [
+                    s[0].round() as i64,
+                    s[1].round() as i64,
+                    s[2].round() as i64,
+                ],
+            ));
+        });
+        out
+    }
+
+    #[test]
+    fn full_scan_without_shear_is_27_distinct_images() {
+        let cells = Cells::new(5, 10.0, 1);
+        let bnd = Boundary::new(10.0, 0.0, 5);
+        let v = visited(&cells, [0, 4, 2], Scan::Full, &bnd);
+        assert_eq!(v.len(), 27);
+        let mut d = v.clone();
+        d.sort();
+        d.dedup();
+        assert_eq!(d.len(), 27);
+        // A one-cell grid visits its only cell through all 27 images.
+        let one = Cells::new(1, 3.0, 1);
+        let b1 = Boundary::new(3.0, 0.0, 1);
+        let v = visited(&one, [0, 0, 0], Scan::Full, &b1);
+        assert_eq!(v.len(), 27);
+        assert!(v.iter().all(|(c, _)| *c == 0));
+    }
+
+    #[test]
+    fn faces_are_the_new_cells_of_a_move() {
+        let cells = Cells::new(6, 12.0, 1);
+        let bnd = Boundary::new(12.0, 0.0, 6);
+        for dim in 0..3 {
+            for dir in [-1i8, 1] {
+                let from = [2usize, 2, 2];
+                let mut to = from;
+                to[dim] = (to[dim] as isize + dir as isize) as usize;
+                let old = visited(&cells, from, Scan::Full, &bnd);
+                let new = visited(&cells, to, Scan::Full, &bnd);
+                let mut added: Vec<_> = new.into_iter().filter(|x| !old.contains(x)).collect();
+                let mut face = visited(&cells, to, Scan::Face { dim, dir }, &bnd);
+                added.sort();
+                face.sort();
+                assert_eq!(added, face, "dim {dim} dir {dir}");
+            }
+        }
+    }
+
+    #[test]
+    fn sheared_top_row_sees_four_shifted_bottom_cells() {
+        let m = 6;
+        let cells = Cells::new(m, 12.0, 1);
+        let mut bnd = Boundary::new(12.0, 1.0, m);
+        bnd.advance_epoch(); // k = 1
+        let v = visited(&cells, [3, 5, 0], Scan::Full, &bnd);
+        // 9 rows-inside (dy = −1, 0) × 3 + one row across × 4 columns × 3.
+        assert_eq!(v.len(), 18 + 12);
+        let across: Vec<usize> = v
+            .iter()
+            .filter(|(_, s)| s[1] == 12)
+            .map(|(c, _)| cells.coords(*c)[0])
+            .collect();
+        for x in [0usize, 1, 2, 3] {
+            assert!(across.contains(&x), "{across:?}");
+        }
+        // When k grows to 2, exactly the column cx − k − 2 = −1 → 5 is new.
+        bnd.advance_epoch();
+        let col = visited(&cells, [3, 5, 0], Scan::EpochColumn, &bnd);
+        assert_eq!(col.len(), 3);
+        assert!(col.iter().all(|(c, _)| cells.coords(*c)[0] == 5));
+    }
+
+    #[test]
+    fn list_insert_and_remove() {
+        let mut cells = Cells::new(2, 4.0, 3);
+        cells.insert(0, 1);
+        cells.insert(1, 1);
+        cells.insert(2, 1);
+        cells.remove(1, 1);
+        let mut p = cells.head(1);
+        let mut seen = vec![];
+        while p != NONE {
+            seen.push(p);
+            p = cells.next(p);
+        }
+        assert_eq!(seen, vec![2, 0]);
+    }
+}

@@ -1,0 +1,32 @@
+//! Event counters, by kind, and the collision sums the observables need.
+
+use serde::{Deserialize, Serialize};
+
+/// What the event loop has done so far.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Counters {
+    /// Collisions executed.
+    pub collisions: u64,
+    /// Sphere events popped from the queue (collisions, crossings and stale ones).
+    pub events: u64,
+    /// Popped collisions whose partner had changed since the prediction.
+    pub stale: u64,
+    /// Cell crossings, including those through a sheared y face.
+    pub cell_crossings: u64,
+    /// Crossings through a sheared y face.
+    pub le_crossings: u64,
+    /// Lees–Edwards epoch events (the offset passing a cell width).
+    pub epochs: u64,
+    /// Samples recorded in the steady state.
+    pub samples: u64,
+    /// Synchronisations (clock rebases and rebuilds).
+    pub syncs: u64,
+    /// Collisions made elastic by the TC model.
+    pub tc_collisions: u64,
+    /// Collisions on the sliding (Coulomb) branch of Eq. 12.
+    pub sliding: u64,
+    /// Kinetic energy dissipated by collisions.
+    pub dissipated: f64,
+    /// Sum over collisions of `r_ij · J` (collisional virial).
+    pub impulse_virial: f64,
+}

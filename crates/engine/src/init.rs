@@ -1,0 +1,164 @@
+//! The initial state (SPEC §2.1): random non-overlapping positions, Gaussian velocities about
+//! the shear profile, Gaussian spins, all from the scene's seed.
+//!
+//! Positions: random sequential insertion, checked against the spheres already placed in the
+//! neighbour grid, up to φ ≈ 0.35 (well below its jamming limit ≈ 0.38); denser scenes start
+//! from the sites of an FCC lattice taken in random order, which melts at any fluid density.
+
+use rand::seq::SliceRandom;
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::boundary::Boundary;
+use crate::cells::{Cells, Scan, NONE};
+use crate::error::SceneError;
+use crate::vec3::{norm2, sub, V3};
+
+/// Volume fraction above which the lattice start is used.
+const RANDOM_INSERTION_MAX_PHI: f64 = 0.35;
+
+/// Random non-overlapping positions of `n` unit spheres in the box of edge `l`.
+pub fn positions(
+    n: usize,
+    l: f64,
+    phi: f64,
+    rng: &mut Xoshiro256PlusPlus,
+) -> Result<Vec<V3>, SceneError> {
+    if phi <= RANDOM_INSERTION_MAX_PHI {
+        if let Some(p) = random_insertion(n, l, rng) {
+            return Ok(p);
+        }
+    }
+    lattice(n, l, rng).ok_or(SceneError::NoInitialState { n, phi })
+}
+
+fn random_insertion(n: usize, l: f64, rng: &mut Xoshiro256PlusPlus) -> Option<Vec<V3>> {
+    let m = ((l / 1.0).floor() as usize).max(1);
+    let mut cells = Cells::new(m, l, n);
+    let bnd = Boundary::new(l, 0.0, m);
+    let mut pos: Vec<V3> = Vec::with_capacity(n);
+    let max_tries = 1000 * n + 10_000;
+    let mut tries = 0;
+    while pos.len() < n {
+        tries += 1;
+        if tries > max_tries {
+            return None;
+        }
+        let r = [
+            rng.gen_range(0.0..l),
+            rng.gen_range(0.0..l),
+            rng.gen_range(0.0..l),
+        ];
+        let c = cells.cell_of(r);
+        let mut free = true;
+        cells.for_each_neighbour(c, Scan::Full, &bnd, 0.0, |cell, shift, _| {
+            let mut p = cells.head(cell);
+            while free && p != NONE {
+                let q = pos[p as usize];
+                let d = sub([q[0] + shift[0], q[1] + shift[1], q[2] + shift[2]], r);
+                // A small margin keeps the first predictions away from rounding.
+                if norm2(d) < 1.0 + 1e-9 {
+                    free = false;
+                }
+                p = cells.next(p);
+            }
+        });
+        if free {
+            let idx = cells.index(c);
+            cells.insert(pos.len() as u32, idx);
+            pos.push(r);
+        }
+    }
+    Some(pos)
+}
+
+/// FCC sites of the smallest lattice with at least `n` sites, in random order.
+fn lattice(n: usize, l: f64, rng: &mut Xoshiro256PlusPlus) -> Option<Vec<V3>> {
+    let mut k = 1usize;
+    while 4 * k * k * k < n {
+        k += 1;
+    }
+    let a = l / k as f64;
+    if a / std::f64::consts::SQRT_2 < 1.0 + 1e-9 {
+        return None;
+    }
+    let basis = [
+        [0.0, 0.0, 0.0],
+        [0.5, 0.5, 0.0],
+        [0.5, 0.0, 0.5],
+        [0.0, 0.5, 0.5],
+    ];
+    let mut sites = Vec::with_capacity(4 * k * k * k);
+    for x in 0..k {
+        for y in 0..k {
+            for z in 0..k {
+                for b in &basis {
+                    sites.push([
+                        (x as f64 + b[0] + 0.25) * a,
+                        (y as f64 + b[1] + 0.25) * a,
+                        (z as f64 + b[2] + 0.25) * a,
+                    ]);
+                }
+            }
+        }
+    }
+    sites.shuffle(rng);
+    sites.truncate(n);
+    Some(sites)
+}
+
+/// Gaussian vectors of variance `var` per component, with their mean removed.
+pub fn gaussian_vectors(n: usize, var: f64, rng: &mut Xoshiro256PlusPlus) -> Vec<V3> {
+    let s = var.sqrt();
+    let mut out: Vec<V3> = (0..n)
+        .map(|_| {
+            let g: [f64; 3] = std::array::from_fn(|_| StandardNormal.sample(rng));
+            [s * g[0], s * g[1], s * g[2]]
+        })
+        .collect();
+    let mut mean = [0.0; 3];
+    for v in &out {
+        for a in 0..3 {
+            mean[a] += v[a] / n as f64;
+        }
+    }
+    for v in &mut out {
+        for a in 0..3 {
+            v[a] -= mean[a];
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn min_distance(p: &[V3], l: f64) -> f64 {
+        let mut best = f64::INFINITY;
+        for i in 0..p.len() {
+            for j in i + 1..p.len() {
+                let mut d = sub(p[j], p[i]);
+                for x in &mut d {
+                    *x -= l * (*x / l).round();
+                }
+                best = best.min(norm2(d).sqrt());
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn random_and_lattice_starts_do_not_overlap() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        for &(n, phi) in &[(500usize, 0.01), (500, 0.3), (500, 0.5)] {
+            let l = (n as f64 * std::f64::consts::PI / (6.0 * phi)).cbrt();
+            let p = positions(n, l, phi, &mut rng).unwrap();
+            assert_eq!(p.len(), n);
+            assert!(min_distance(&p, l) >= 1.0, "n {n} phi {phi}");
+            assert!(p.iter().all(|r| r.iter().all(|&x| (0.0..l).contains(&x))));
+        }
+    }
+}

@@ -1,0 +1,254 @@
+//! The scene: every physical and run parameter of one simulation (SPEC §2.1).
+//!
+//! Units: sphere diameter `d = 1`, mass `m = 1`, and time `1/γ` when the shear rate `γ` is
+//! not zero. A [`Scene`] is plain data; [`Scene::validate`] checks every range and names the
+//! offending field, so that an engine is only ever built from a valid scene.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::SceneError;
+use crate::observables::Observable;
+
+/// One simulation: the model (Walton's `e`, `β0`, `μ`, inertia), the box (`n`, `φ`, `γ`) and the
+/// run (`collisions`, `discard`, `seed`). Its canonical JSON is the identity of a job.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Number of spheres `N` (at least 2).
+    pub n: usize,
+    /// Volume fraction `φ = N (π/6) d³ / L³`, in (0, 0.74).
+    pub phi: f64,
+    /// Normal coefficient of restitution `e`, Eq. (3), in [0, 1].
+    pub e: f64,
+    /// Sticking tangential restitution `β0`, Eq. (8), in [−1, 1].
+    pub beta0: f64,
+    /// Coulomb friction coefficient `μ`, Eq. (7), ≥ 0; `f64::INFINITY` is the constant-β model
+    /// (Sec. II A) exactly. Serialised as the string `"inf"` when infinite.
+    #[serde(with = "mu_serde")]
+    pub mu: f64,
+    /// Shear rate `γ` of the Lees–Edwards uniform shear flow, ≥ 0 (0: homogeneous cooling state,
+    /// or equilibrium when no collision dissipates). Default 1.
+    #[serde(default = "default_shear")]
+    pub shear: f64,
+    /// Reduced moment of inertia `𝓘 = 4 I/(m d²)` in (0, 2/3]; 2/5 (solid sphere) by default.
+    #[serde(default = "default_inertia")]
+    pub inertia: f64,
+    /// Run length in collisions per particle (`2 × collisions / N`).
+    pub collisions: f64,
+    /// Collisions per particle discarded as transient before statistics are taken.
+    pub discard: f64,
+    /// Seed of the random initial state; with the scene it determines every number.
+    pub seed: u64,
+    /// Duration `t_c` of the TC model of Luding & McNamara: a collision of a sphere whose
+    /// previous collision was less than `t_c` ago is elastic and smooth. Default 1e-6 (in units of
+    /// `1/γ`, or of the initial thermal time `d/√T0` without shear). 0 disables it.
+    #[serde(default = "default_tc")]
+    pub tc: f64,
+    /// Cell edge of the neighbour grid in units of `d` (≥ 1); `None` picks one for the density.
+    /// It changes no physics, only rounding, so it is part of the scene for reproducibility.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cell_size: Option<f64>,
+    /// Observables to measure; the empty list means the default set
+    /// ([`Observable::DEFAULT`]).
+    #[serde(default)]
+    pub observables: Vec<Observable>,
+}
+
+fn default_shear() -> f64 {
+    1.0
+}
+fn default_inertia() -> f64 {
+    0.4
+}
+fn default_tc() -> f64 {
+    1e-6
+}
+
+/// Largest volume fraction accepted: just below close packing `π/(3√2) ≈ 0.7405`.
+pub const PHI_MAX: f64 = 0.74;
+
+impl Scene {
+    /// A scene with the paper's defaults for everything but the collision parameters.
+    pub fn new(n: usize, phi: f64, e: f64, beta0: f64, mu: f64) -> Self {
+        Scene {
+            n,
+            phi,
+            e,
+            beta0,
+            mu,
+            shear: default_shear(),
+            inertia: default_inertia(),
+            collisions: 25_000.0,
+            discard: 8_000.0,
+            seed: 1,
+            tc: default_tc(),
+            cell_size: None,
+            observables: Vec::new(),
+        }
+    }
+
+    /// Checks every field; the error names the field and its value.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        fn bad(field: &'static str, value: f64, expected: &'static str) -> SceneError {
+            SceneError::OutOfRange {
+                field,
+                value: fmt_value(value),
+                expected,
+            }
+        }
+        if self.n < 2 {
+            return Err(bad("n", self.n as f64, "an integer ≥ 2"));
+        }
+        if !(self.phi > 0.0 && self.phi < PHI_MAX) {
+            return Err(bad("phi", self.phi, "a number in (0, 0.74)"));
+        }
+        if !(0.0..=1.0).contains(&self.e) {
+            return Err(bad("e", self.e, "a number in [0, 1]"));
+        }
+        if !(-1.0..=1.0).contains(&self.beta0) {
+            return Err(bad("beta0", self.beta0, "a number in [-1, 1]"));
+        }
+        if self.mu.is_nan() || self.mu < 0.0 {
+            return Err(bad("mu", self.mu, "a number ≥ 0 or inf"));
+        }
+        if !(self.shear.is_finite() && self.shear >= 0.0) {
+            return Err(bad("shear", self.shear, "a finite number ≥ 0"));
+        }
+        if !(self.inertia > 0.0 && self.inertia <= 2.0 / 3.0 + 1e-12) {
+            return Err(bad("inertia", self.inertia, "a number in (0, 2/3]"));
+        }
+        if !(self.collisions.is_finite() && self.collisions > 0.0) {
+            return Err(bad("collisions", self.collisions, "a finite number > 0"));
+        }
+        if !(self.discard.is_finite() && self.discard >= 0.0 && self.discard < self.collisions) {
+            return Err(bad(
+                "discard",
+                self.discard,
+                "a number ≥ 0 and < collisions",
+            ));
+        }
+        if !(self.tc.is_finite() && self.tc >= 0.0) {
+            return Err(bad("tc", self.tc, "a finite number ≥ 0"));
+        }
+        if let Some(w) = self.cell_size {
+            if !(w.is_finite() && w >= 1.0) {
+                return Err(bad("cell_size", w, "a number ≥ 1 (the diameter)"));
+            }
+        }
+        let l = self.box_length();
+        if l < 2.0 {
+            return Err(SceneError::BoxTooSmall { length: l });
+        }
+        if let Some(w) = self.cell_size {
+            if w > l {
+                return Err(bad("cell_size", w, "a number ≤ the box length"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Box edge `L = (N π / (6 φ))^{1/3}` of the cubic periodic box.
+    pub fn box_length(&self) -> f64 {
+        (self.n as f64 * std::f64::consts::PI / (6.0 * self.phi)).cbrt()
+    }
+
+    /// Number density `n = N / L³ = 6 φ / π`.
+    pub fn number_density(&self) -> f64 {
+        6.0 * self.phi / std::f64::consts::PI
+    }
+
+    /// True when collisions can change spins: rough (`β0 > −1`) and frictional (`μ > 0`).
+    pub fn is_rough(&self) -> bool {
+        self.beta0 > -1.0 && self.mu > 0.0
+    }
+
+    /// True when no collision dissipates energy: `e = 1` and either smooth or `β0 = 1` with
+    /// `μ = ∞` (perfectly rough, always sticking).
+    pub fn is_conservative(&self) -> bool {
+        self.e == 1.0 && (!self.is_rough() || (self.beta0 == 1.0 && self.mu.is_infinite()))
+    }
+
+    /// The observables this scene measures (the default set when none were named).
+    pub fn observable_set(&self) -> crate::observables::ObservableSet {
+        if self.observables.is_empty() {
+            crate::observables::ObservableSet::from_slice(Observable::DEFAULT)
+        } else {
+            crate::observables::ObservableSet::from_slice(&self.observables)
+        }
+    }
+}
+
+/// Formats a parameter value for an error message, with `inf` for infinity.
+pub fn fmt_value(v: f64) -> String {
+    if v.is_infinite() {
+        if v > 0.0 { "inf" } else { "-inf" }.to_string()
+    } else {
+        format!("{v}")
+    }
+}
+
+/// Serde of `μ`: a number, or the string `"inf"` for the constant-β model.
+pub mod mu_serde {
+    use serde::{de, Deserialize, Deserializer, Serializer};
+
+    /// Writes `μ`, as `"inf"` when infinite.
+    pub fn serialize<S: Serializer>(mu: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if mu.is_infinite() && *mu > 0.0 {
+            s.serialize_str("inf")
+        } else {
+            s.serialize_f64(*mu)
+        }
+    }
+
+    /// Reads `μ` from a number or from `"inf"`.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum NumOrStr {
+            Num(f64),
+            Str(String),
+        }
+        match NumOrStr::deserialize(d)? {
+            NumOrStr::Num(x) => Ok(x),
+            NumOrStr::Str(s) if s == "inf" || s == "infinity" => Ok(f64::INFINITY),
+            NumOrStr::Str(s) => Err(de::Error::custom(format!(
+                "expected a number ≥ 0 or \"inf\", got \"{s}\""
+            ))),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_ranges_are_checked() {
+        let s = Scene::new(1000, 0.01, 0.9, 0.0, f64::INFINITY);
+        s.validate().unwrap();
+        let mut bad = s.clone();
+        bad.e = 1.1;
+        let msg = bad.validate().unwrap_err().to_string();
+        assert!(msg.contains("e") && msg.contains("1.1"), "{msg}");
+        let mut bad = s.clone();
+        bad.beta0 = -1.5;
+        assert!(bad.validate().is_err());
+        let mut bad = s.clone();
+        bad.phi = 0.74;
+        assert!(bad.validate().is_err());
+        let mut bad = s.clone();
+        bad.n = 1;
+        assert!(bad.validate().is_err());
+        let mut bad = s;
+        bad.mu = -1.0;
+        assert!(bad.validate().unwrap_err().to_string().contains("mu"));
+    }
+
+    #[test]
+    fn box_length_gives_the_volume_fraction() {
+        let s = Scene::new(8000, 0.01, 0.9, 0.0, 0.1);
+        let l = s.box_length();
+        let phi = s.n as f64 * std::f64::consts::PI / 6.0 / (l * l * l);
+        assert!((phi - 0.01).abs() < 1e-14);
+    }
+}

@@ -1,0 +1,107 @@
+//! The result of a run: steady-state statistics, run information and conservation checks.
+
+use serde::{Deserialize, Serialize};
+
+use crate::counters::Counters;
+use crate::observables::{self, prim, Observable};
+use crate::sim::Engine;
+use crate::stats::Estimate;
+use crate::vec3::{norm2, sub};
+
+/// Largest |z| of the half-run drift test that still counts as steady.
+pub const DRIFT_Z_MAX: f64 = 4.0;
+
+/// What a run measured.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    /// Collisions per particle, `2 × collisions / N`.
+    pub collisions_per_particle: f64,
+    /// Collisions.
+    pub collisions: u64,
+    /// Events of every kind handled.
+    pub events: u64,
+    /// Simulated time.
+    pub time: f64,
+    /// Cells per side of the neighbour grid.
+    pub cells_per_side: usize,
+    /// Whether the statistics come from a steady state (see [`Report::steady_reason`]).
+    pub steady: bool,
+    /// Why the run is not steady, if it is not.
+    pub steady_reason: Option<String>,
+    /// Half-run drift statistic of `T` (and `θ`, the larger in magnitude).
+    pub drift_z: Option<f64>,
+    /// Every event counter.
+    pub counters: Counters,
+    /// One estimate per requested observable, in output order.
+    pub stats: Vec<(String, Estimate)>,
+    /// Relative change of the kinetic energy (translational in the flow frame + rotational)
+    /// from the start: zero up to rounding for a conservative scene without shear.
+    pub energy_drift: f64,
+    /// Change of the total peculiar momentum over the sum of the peculiar speeds.
+    pub momentum_drift: f64,
+}
+
+impl Engine {
+    /// The statistics of the run so far.
+    pub fn report(&self) -> Report {
+        let n = self.scene.n;
+        let stats = self
+            .obs
+            .iter()
+            .map(|o| {
+                (
+                    o.name().to_string(),
+                    observables::estimate(o, &self.blocks, n),
+                )
+            })
+            .collect();
+        let rough = self.scene.is_rough();
+        let dz_t = self.blocks.drift(|m| m[prim::T]);
+        let dz_th = if rough {
+            self.blocks.drift(|m| m[prim::THETA])
+        } else {
+            None
+        };
+        let drift_z = match (dz_t, dz_th) {
+            (Some(a), Some(b)) => Some(if b.abs() > a.abs() { b } else { a }),
+            (a, b) => a.or(b),
+        };
+        let steady_reason = if self.scene.shear > 0.0 && self.scene.is_conservative() {
+            Some("no dissipation under shear: the temperature grows without bound".to_string())
+        } else {
+            match drift_z {
+                None => Some("too few samples after the transient to test for drift".to_string()),
+                Some(z) if z.is_nan() || z.abs() > DRIFT_Z_MAX => Some(format!(
+                    "the second half differs from the first by {z:.1} standard errors"
+                )),
+                Some(_) => None,
+            }
+        };
+        let (e, p) = self.energy_momentum();
+        let speed_sum: f64 = self
+            .kin
+            .iter()
+            .map(|k| norm2(self.peculiar(k)).sqrt())
+            .sum();
+        Report {
+            collisions_per_particle: self.collisions_per_particle(),
+            collisions: self.counters.collisions,
+            events: self.counters.events + self.counters.epochs + self.counters.samples,
+            time: self.time(),
+            cells_per_side: self.cells_per_side(),
+            steady: steady_reason.is_none(),
+            steady_reason,
+            drift_z,
+            counters: self.counters.clone(),
+            stats,
+            energy_drift: (e - self.e0) / self.e0,
+            momentum_drift: norm2(sub(p, self.p0)).sqrt() / speed_sum,
+        }
+    }
+
+    /// The estimate of one observable so far (NaN when it is not measured or no batch is
+    /// complete).
+    pub fn estimate(&self, o: Observable) -> Estimate {
+        observables::estimate(o, &self.blocks, self.scene.n)
+    }
+}

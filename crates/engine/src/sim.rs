@@ -1,0 +1,667 @@
+//! The event loop (paper Sec. II C; SPEC §2.2): pop the earliest event, check it is still
+//! valid, run it, re-predict what it changed.
+//!
+//! Every sphere has one queued key, the earlier of its next cell crossing and its earliest
+//! predicted collision (partner and the partner's stamp at prediction time). A collision whose
+//! partner has changed since is stale: the sphere is re-predicted instead (lazy invalidation).
+//! Invariant: for every pair that would touch at time `t` if nothing else happened, at least
+//! one of the two has a key ≤ `t`. Collisions re-predict both spheres fully; a cell crossing
+//! only scans the cells that just became neighbours; an epoch event (the Lees–Edwards offset
+//! passing a cell width) scans the one bottom column that slid into the top row's window.
+//!
+//! Global events (samples, epochs) are kept outside the heap. Every `SYNC_CPP` collisions per
+//! particle the engine synchronises: all spheres are brought to the present, the clock is
+//! rebased to zero (so times stay small and precise in long runs), and cells and queue are
+//! rebuilt from the state alone. Snapshots are taken only there, so a restored run repeats the
+//! uninterrupted one bit for bit, whatever the checkpoint interval.
+
+use rand::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::boundary::Boundary;
+use crate::cells::{Cells, Scan, NONE};
+use crate::collision::CollisionRule;
+use crate::counters::Counters;
+use crate::error::{EngineError, SceneError};
+use crate::init;
+use crate::observables::{prim, ObservableSet, Sample};
+use crate::params::Scene;
+use crate::particles::Kin;
+use crate::predict::{exit_time, pair_time};
+use crate::queue::EventQueue;
+use crate::snapshot::Snapshot;
+use crate::stats::Blocks;
+use crate::vec3::{add, dot, norm2, scale, sub, V3};
+
+/// Collisions per particle between synchronisations (clock rebase, rebuild, snapshot point).
+pub const SYNC_CPP: u64 = 100;
+
+/// Initial temperatures `T0 = θ0` (units of the initial state).
+const T0: f64 = 1.0;
+
+/// The predicted events of one sphere.
+#[derive(Clone, Copy, Debug)]
+struct Predicted {
+    coll_t: f64,
+    cross_t: f64,
+    partner: u32,
+    partner_stamp: u32,
+    cross_dim: u8,
+    cross_dir: i8,
+}
+
+impl Predicted {
+    const NONE: Predicted = Predicted {
+        coll_t: f64::INFINITY,
+        cross_t: f64::INFINITY,
+        partner: NONE,
+        partner_stamp: 0,
+        cross_dim: 0,
+        cross_dir: 0,
+    };
+
+    #[inline(always)]
+    fn key(&self) -> f64 {
+        self.coll_t.min(self.cross_t)
+    }
+}
+
+/// Why [`Engine::advance`] returned.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// At a synchronisation point: a snapshot may be taken; call `advance` again to go on.
+    Paused,
+    /// The run reached its number of collisions.
+    Finished,
+}
+
+/// The simulation of one scene.
+pub struct Engine {
+    pub(crate) scene: Scene,
+    pub(crate) obs: ObservableSet,
+    rule: CollisionRule,
+    tc_rule: CollisionRule,
+    pub(crate) bnd: Boundary,
+    cells: Cells,
+    pub(crate) kin: Vec<Kin>,
+    pub(crate) spin: Vec<V3>,
+    pub(crate) t_last: Vec<f64>,
+    ev: Vec<Predicted>,
+    queue: EventQueue,
+    /// Clock time since the last rebase.
+    pub(crate) now: f64,
+    /// Time elapsed before the last rebase.
+    pub(crate) elapsed: f64,
+    pub(crate) counters: Counters,
+    pub(crate) next_sample: f64,
+    pub(crate) dt_sample: f64,
+    pub(crate) last_sample_t: f64,
+    pub(crate) last_sample_coll: u64,
+    pub(crate) blocks: Blocks<{ prim::N }>,
+    pub(crate) next_sync: u64,
+    pub(crate) last_sync: (f64, u64),
+    pub(crate) target: u64,
+    pub(crate) discard: u64,
+    pub(crate) e0: f64,
+    pub(crate) p0: V3,
+    pub(crate) rng: Xoshiro256PlusPlus,
+    next_epoch: f64,
+    same_time: u64,
+}
+
+/// Mean free path of the Enskog gas, `ℓ = 1/(√2 π n d² g(d))`, with the Carnahan–Starling
+/// contact value `g(d) = (1 − φ/2)/(1 − φ)³`.
+pub fn enskog_mean_free_path(phi: f64) -> f64 {
+    let n = 6.0 * phi / std::f64::consts::PI;
+    1.0 / (std::f64::consts::SQRT_2 * std::f64::consts::PI * n * carnahan_starling_g(phi))
+}
+
+/// Carnahan–Starling contact value of the pair correlation, `g(d) = (1 − φ/2)/(1 − φ)³`.
+pub fn carnahan_starling_g(phi: f64) -> f64 {
+    (1.0 - 0.5 * phi) / (1.0 - phi).powi(3)
+}
+
+/// Enskog collision frequency per particle, `ν = 4 n d² g(d) √(π T/m)`.
+pub fn enskog_collision_frequency(phi: f64, temperature: f64) -> f64 {
+    let n = 6.0 * phi / std::f64::consts::PI;
+    4.0 * n * carnahan_starling_g(phi) * (std::f64::consts::PI * temperature).sqrt()
+}
+
+/// The cell width chosen for a density when the scene does not fix it: a quarter of the
+/// mean free path, and never below the diameter. Fewer cell crossings per collision on one
+/// side, fewer spheres per scanned cell on the other (see docs/performance.md).
+pub fn auto_cell_size(phi: f64) -> f64 {
+    (0.25 * enskog_mean_free_path(phi)).max(1.0)
+}
+
+impl Engine {
+    /// Builds the initial state of a scene (validated first).
+    pub fn new(scene: &Scene) -> Result<Engine, SceneError> {
+        scene.validate()?;
+        let n = scene.n;
+        let l = scene.box_length();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(scene.seed);
+        let pos = init::positions(n, l, scene.phi, &mut rng)?;
+        let mut vel = init::gaussian_vectors(n, T0, &mut rng);
+        let spin = init::gaussian_vectors(n, 4.0 * T0 / scene.inertia, &mut rng);
+        let mut e = Self::empty(scene.clone(), rng);
+        for (v, r) in vel.iter_mut().zip(&pos) {
+            v[0] += e.bnd.profile(r[1]);
+        }
+        e.kin = pos
+            .iter()
+            .zip(&vel)
+            .map(|(r, v)| Kin {
+                r: *r,
+                t: 0.0,
+                v: *v,
+                cell: 0,
+                stamp: 0,
+            })
+            .collect();
+        e.spin = spin;
+        e.t_last = vec![f64::NEG_INFINITY; n];
+        e.dt_sample = 1.0 / enskog_collision_frequency(scene.phi, T0);
+        e.next_sample = e.dt_sample;
+        let (en, p) = e.energy_momentum();
+        e.e0 = en;
+        e.p0 = p;
+        e.rebuild();
+        Ok(e)
+    }
+
+    /// An engine for `scene` with no spheres yet (for `new` and for restoring snapshots).
+    pub(crate) fn empty(scene: Scene, rng: Xoshiro256PlusPlus) -> Engine {
+        let l = scene.box_length();
+        let w = scene.cell_size.unwrap_or_else(|| auto_cell_size(scene.phi));
+        let m = ((l / w).floor() as usize).max(1);
+        let n = scene.n;
+        let rule = CollisionRule::new(scene.e, scene.beta0, scene.mu, scene.inertia);
+        let half_n = n as f64 / 2.0;
+        Engine {
+            obs: scene.observable_set(),
+            tc_rule: rule.elastic_smooth(),
+            rule,
+            bnd: Boundary::new(l, scene.shear, m),
+            cells: Cells::new(m, l, n),
+            kin: Vec::new(),
+            spin: Vec::new(),
+            t_last: Vec::new(),
+            ev: vec![Predicted::NONE; n],
+            queue: EventQueue::default(),
+            now: 0.0,
+            elapsed: 0.0,
+            counters: Counters::default(),
+            next_sample: 0.0,
+            dt_sample: 0.0,
+            last_sample_t: 0.0,
+            last_sample_coll: 0,
+            blocks: Blocks::default(),
+            next_sync: SYNC_CPP * (n as u64 / 2).max(1),
+            last_sync: (0.0, 0),
+            target: (scene.collisions * half_n).round().max(1.0) as u64,
+            discard: (scene.discard * half_n).round() as u64,
+            e0: 0.0,
+            p0: [0.0; 3],
+            rng,
+            next_epoch: f64::INFINITY,
+            same_time: 0,
+            scene,
+        }
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// Collisions so far.
+    pub fn collisions(&self) -> u64 {
+        self.counters.collisions
+    }
+
+    /// Collisions per particle so far, `2 × collisions / N`.
+    pub fn collisions_per_particle(&self) -> f64 {
+        2.0 * self.counters.collisions as f64 / self.scene.n as f64
+    }
+
+    /// Event counters.
+    pub fn counters(&self) -> &Counters {
+        &self.counters
+    }
+
+    /// Simulated time since the start.
+    pub fn time(&self) -> f64 {
+        self.elapsed + self.now
+    }
+
+    /// Cells per side of the neighbour grid.
+    pub fn cells_per_side(&self) -> usize {
+        self.cells.m()
+    }
+
+    /// True when the run has reached its number of collisions.
+    pub fn finished(&self) -> bool {
+        self.counters.collisions >= self.target
+    }
+
+    /// Runs events until the next synchronisation point or the end of the run.
+    pub fn advance(&mut self) -> Result<Status, EngineError> {
+        if self.finished() {
+            return Ok(Status::Finished);
+        }
+        let same_time_limit = 1_000_000 + 100 * self.scene.n as u64;
+        loop {
+            let (tp, i) = self.queue.peek();
+            let tg = self.next_sample.min(self.next_epoch);
+            if tg <= tp {
+                if self.next_sample <= self.next_epoch {
+                    self.now = self.next_sample;
+                    self.take_sample();
+                } else {
+                    self.now = self.next_epoch;
+                    self.epoch_event();
+                }
+                continue;
+            }
+            if !(tp >= self.now && tp.is_finite()) {
+                return Err(EngineError::BadEventTime {
+                    particle: i,
+                    time: tp,
+                    now: self.now,
+                });
+            }
+            if tp == self.now {
+                self.same_time += 1;
+                if self.same_time > same_time_limit {
+                    return Err(EngineError::Stuck {
+                        count: self.same_time,
+                        time: self.time(),
+                    });
+                }
+            } else {
+                self.same_time = 0;
+            }
+            self.now = tp;
+            self.counters.events += 1;
+            let e = self.ev[i as usize];
+            if e.coll_t <= e.cross_t {
+                let j = e.partner;
+                if self.kin[j as usize].stamp != e.partner_stamp {
+                    self.counters.stale += 1;
+                    self.repredict(i);
+                    continue;
+                }
+                self.collide(i, j)?;
+                if self.counters.collisions >= self.target {
+                    return Ok(Status::Finished);
+                }
+                if self.counters.collisions >= self.next_sync {
+                    self.sync();
+                    return Ok(Status::Paused);
+                }
+            } else {
+                self.cross(i, e.cross_dim as usize, e.cross_dir);
+            }
+        }
+    }
+
+    /// Runs to the end of the run.
+    pub fn run(&mut self) -> Result<(), EngineError> {
+        while self.advance()? == Status::Paused {}
+        Ok(())
+    }
+
+    /// Executes the collision of i and j now.
+    fn collide(&mut self, i: u32, j: u32) -> Result<(), EngineError> {
+        let now = self.now;
+        let (iu, ju) = (i as usize, j as usize);
+        self.kin[iu].advance(now);
+        self.kin[ju].advance(now);
+        let mut dr = sub(self.kin[ju].r, self.kin[iu].r);
+        let mut dv = sub(self.kin[ju].v, self.kin[iu].v);
+        self.bnd.nearest_image(&mut dr, &mut dv, now);
+        let k = scale(1.0 / norm2(dr).sqrt(), dr);
+        let tc = self.scene.tc;
+        let tc_fired = tc > 0.0 && (now - self.t_last[iu] < tc || now - self.t_last[ju] < tc);
+        let rule = if tc_fired { &self.tc_rule } else { &self.rule };
+        // The impulse depends on the relative velocity only: compute it with the image of j,
+        // apply it to both spheres as they are stored.
+        let out = rule.impulse(k, scale(-1.0, dv), self.spin[iu], self.spin[ju]);
+        let jv = out.impulse;
+        self.kin[iu].v = add(self.kin[iu].v, jv);
+        self.kin[ju].v = sub(self.kin[ju].v, jv);
+        if rule.is_rough() {
+            let dw = rule.spin_kick(k, jv);
+            self.spin[iu] = add(self.spin[iu], dw);
+            self.spin[ju] = add(self.spin[ju], dw);
+        }
+        for p in [iu, ju] {
+            if !(norm2(self.kin[p].v).is_finite() && norm2(self.spin[p]).is_finite()) {
+                return Err(EngineError::NonFinite { particle: p as u32 });
+            }
+            self.kin[p].stamp = self.kin[p].stamp.wrapping_add(1);
+            self.t_last[p] = now;
+        }
+        let c = &mut self.counters;
+        c.collisions += 1;
+        c.tc_collisions += u64::from(tc_fired);
+        c.sliding += u64::from(out.sliding);
+        c.dissipated += out.energy_loss;
+        c.impulse_virial += dot(dr, jv);
+        self.repredict(i);
+        self.repredict(j);
+        Ok(())
+    }
+
+    /// Earliest collision of sphere i among the cells of `scan`, given now.
+    #[inline(always)]
+    fn scan_collisions(&self, i: u32, scan: Scan, best: &mut (f64, u32, u32)) {
+        let now = self.now;
+        let ki = self.kin[i as usize];
+        let ri = ki.pos_at(now);
+        let c = self.cells.coords(ki.cell);
+        let kin = &self.kin;
+        let cells = &self.cells;
+        cells.for_each_neighbour(c, scan, &self.bnd, now, |cell, shift, svx| {
+            let mut p = cells.head(cell);
+            while p != NONE {
+                if p != i {
+                    let kp = &kin[p as usize];
+                    let rp = kp.pos_at(now);
+                    let dr = [
+                        rp[0] + shift[0] - ri[0],
+                        rp[1] + shift[1] - ri[1],
+                        rp[2] + shift[2] - ri[2],
+                    ];
+                    let dv = [
+                        kp.v[0] + svx - ki.v[0],
+                        kp.v[1] - ki.v[1],
+                        kp.v[2] - ki.v[2],
+                    ];
+                    if let Some(tau) = pair_time(dr, dv) {
+                        let t = now + tau;
+                        if t < best.0 {
+                            *best = (t, p, kp.stamp);
+                        }
+                    }
+                }
+                p = cells.next(p);
+            }
+        });
+    }
+
+    /// Next cell crossing of sphere i: time, axis, direction.
+    #[inline(always)]
+    fn crossing(&self, i: u32) -> (f64, u8, i8) {
+        let k = self.kin[i as usize];
+        let c = self.cells.coords(k.cell);
+        let mut best = (f64::INFINITY, 0u8, 0i8);
+        for (a, &ca) in c.iter().enumerate() {
+            let (lo, hi) = self.cells.bounds(ca);
+            if let Some((tau, dir)) = exit_time(k.r[a], k.v[a], lo, hi) {
+                let t = (k.t + tau).max(self.now);
+                if t < best.0 {
+                    best = (t, a as u8, dir);
+                }
+            }
+        }
+        best
+    }
+
+    /// Predicts every event of sphere i afresh and requeues it.
+    fn repredict(&mut self, i: u32) {
+        let p = self.predict_full(i);
+        self.ev[i as usize] = p;
+        self.queue.update(i, p.key());
+    }
+
+    fn predict_full(&self, i: u32) -> Predicted {
+        let mut best = (f64::INFINITY, NONE, 0);
+        self.scan_collisions(i, Scan::Full, &mut best);
+        let (cross_t, cross_dim, cross_dir) = self.crossing(i);
+        Predicted {
+            coll_t: best.0,
+            cross_t,
+            partner: best.1,
+            partner_stamp: best.2,
+            cross_dim,
+            cross_dir,
+        }
+    }
+
+    /// Moves sphere i into the next cell along `dim` in direction `dir`.
+    fn cross(&mut self, i: u32, dim: usize, dir: i8) {
+        let now = self.now;
+        let iu = i as usize;
+        self.kin[iu].advance(now);
+        let old = self.kin[iu].cell;
+        let mut c = self.cells.coords(old);
+        let m = self.cells.m() as isize;
+        let nc = c[dim] as isize + dir as isize;
+        let mut full = false;
+        if nc < 0 || nc >= m {
+            if dim == 1 && self.bnd.sheared() {
+                let Kin { r, v, .. } = &mut self.kin[iu];
+                self.bnd.wrap_y(r, v, now, dir);
+                c[1] = if dir > 0 { 0 } else { (m - 1) as usize };
+                c[0] = self.cells.coord_of(r[0]);
+                full = true;
+                self.counters.le_crossings += 1;
+            } else {
+                self.kin[iu].r[dim] -= f64::from(dir) * self.bnd.length();
+                c[dim] = nc.rem_euclid(m) as usize;
+            }
+        } else {
+            c[dim] = nc as usize;
+        }
+        let new = self.cells.index(c);
+        self.cells.remove(i, old);
+        self.cells.insert(i, new);
+        self.kin[iu].cell = new;
+        self.counters.cell_crossings += 1;
+        if full {
+            self.repredict(i);
+            return;
+        }
+        let mut p = self.ev[iu];
+        let mut best = (p.coll_t, p.partner, p.partner_stamp);
+        self.scan_collisions(i, Scan::Face { dim, dir }, &mut best);
+        (p.coll_t, p.partner, p.partner_stamp) = best;
+        (p.cross_t, p.cross_dim, p.cross_dir) = self.crossing(i);
+        self.ev[iu] = p;
+        self.queue.update(i, p.key());
+    }
+
+    /// The Lees–Edwards offset passed a cell width: the top row gains a column of neighbours.
+    fn epoch_event(&mut self) {
+        self.bnd.advance_epoch();
+        self.next_epoch = self.bnd.next_epoch_time();
+        self.counters.epochs += 1;
+        let m = self.cells.m();
+        for cz in 0..m {
+            for cx in 0..m {
+                let cell = self.cells.index([cx, m - 1, cz]);
+                let mut p = self.cells.head(cell);
+                while p != NONE {
+                    let mut e = self.ev[p as usize];
+                    let mut best = (e.coll_t, e.partner, e.partner_stamp);
+                    self.scan_collisions(p, Scan::EpochColumn, &mut best);
+                    if best.0 < e.coll_t {
+                        (e.coll_t, e.partner, e.partner_stamp) = best;
+                        self.ev[p as usize] = e;
+                        self.queue.update(p, e.key());
+                    }
+                    p = self.cells.next(p);
+                }
+            }
+        }
+    }
+
+    /// Records one sample of the instantaneous observables (after the transient only).
+    fn take_sample(&mut self) {
+        let coll = self.counters.collisions;
+        if coll >= self.discard {
+            let mut s = self.sample();
+            s[prim::DT] = self.now - self.last_sample_t;
+            s[prim::DCOLL] = (coll - self.last_sample_coll) as f64;
+            self.blocks.push(&s);
+            self.counters.samples += 1;
+        }
+        self.last_sample_t = self.now;
+        self.last_sample_coll = coll;
+        self.next_sample = self.now + self.dt_sample;
+    }
+
+    /// The instantaneous primitive averages of the observables asked for.
+    pub(crate) fn sample(&self) -> Sample {
+        let mut s = [0.0; prim::N];
+        let n = self.scene.n as f64;
+        let need_c = self.obs.needs_c();
+        let need_w = self.obs.needs_omega();
+        let mut wbar = [0.0; 3];
+        if need_w {
+            for w in &self.spin {
+                wbar = add(wbar, *w);
+            }
+            wbar = scale(1.0 / n, wbar);
+        }
+        let (mut c2, mut w2, mut lam) = (0.0, 0.0, 0.0);
+        let (mut cx, mut oz) = ([0.0; 4], [0.0; 4]);
+        for (k, w) in self.kin.iter().zip(&self.spin) {
+            let c = if need_c { self.peculiar(k) } else { [0.0; 3] };
+            let om = sub(*w, wbar);
+            let cc = norm2(c);
+            let ww = norm2(om);
+            c2 += cc;
+            w2 += ww;
+            if need_c && need_w && cc > 0.0 && ww > 0.0 {
+                let d = dot(c, om);
+                lam += d * d / (cc * ww);
+            }
+            let (x, z) = (c[0], om[2]);
+            cx[0] += x;
+            cx[1] += x * x;
+            cx[2] += x * x * x;
+            cx[3] += x * x * x * x;
+            oz[0] += z;
+            oz[1] += z * z;
+            oz[2] += z * z * z;
+            oz[3] += z * z * z * z;
+        }
+        s[prim::T] = c2 / (3.0 * n);
+        s[prim::THETA] = self.scene.inertia / 12.0 * w2 / n;
+        s[prim::LAMBDA] = lam / n;
+        for a in 0..4 {
+            s[prim::CX + a] = cx[a] / n;
+            s[prim::OZ + a] = oz[a] / n;
+        }
+        s
+    }
+
+    /// Peculiar velocity `C = v − u_x(y) e_x` of a sphere now.
+    #[inline]
+    pub(crate) fn peculiar(&self, k: &Kin) -> V3 {
+        let y = k.r[1] + k.v[1] * (self.now - k.t);
+        [k.v[0] - self.bnd.profile(y), k.v[1], k.v[2]]
+    }
+
+    /// Kinetic energy in the frame of the imposed flow (translational + rotational) and the
+    /// total peculiar momentum.
+    pub(crate) fn energy_momentum(&self) -> (f64, V3) {
+        let i_phys = self.scene.inertia / 4.0;
+        let mut e = 0.0;
+        let mut p = [0.0; 3];
+        for (k, w) in self.kin.iter().zip(&self.spin) {
+            let c = self.peculiar(k);
+            e += 0.5 * norm2(c) + 0.5 * i_phys * norm2(*w);
+            p = add(p, c);
+        }
+        (e, p)
+    }
+
+    /// Brings every sphere to now, rebases the clock to zero and rebuilds cells and queue.
+    fn sync(&mut self) {
+        let now = self.now;
+        for k in &mut self.kin {
+            k.advance(now);
+            k.t = 0.0;
+            k.stamp = 0;
+        }
+        for t in &mut self.t_last {
+            *t -= now;
+        }
+        self.next_sample -= now;
+        self.last_sample_t -= now;
+        self.bnd.rebase(now);
+        self.elapsed += now;
+        self.now = 0.0;
+        // The sampling interval follows the mean free time of the last interval.
+        let (t_prev, c_prev) = self.last_sync;
+        let dc = self.counters.collisions - c_prev;
+        if dc > 0 {
+            self.dt_sample = (self.elapsed - t_prev) * self.scene.n as f64 / (2.0 * dc as f64);
+        }
+        self.last_sync = (self.elapsed, self.counters.collisions);
+        self.next_sync += SYNC_CPP * (self.scene.n as u64 / 2).max(1);
+        self.counters.syncs += 1;
+        self.rebuild();
+    }
+
+    /// Rebuilds the cells from the positions and predicts every event afresh.
+    pub(crate) fn rebuild(&mut self) {
+        self.cells.clear();
+        for i in 0..self.kin.len() {
+            let c = self.cells.cell_of(self.kin[i].r);
+            let idx = self.cells.index(c);
+            self.kin[i].cell = idx;
+            self.cells.insert(i as u32, idx);
+        }
+        for i in 0..self.kin.len() {
+            self.ev[i] = self.predict_full(i as u32);
+        }
+        self.queue.build(self.ev.iter().map(Predicted::key));
+        self.next_epoch = self.bnd.next_epoch_time();
+        self.same_time = 0;
+    }
+
+    /// The state at this synchronisation point, from which [`Engine::restore`] continues
+    /// exactly. Only valid when `advance` has just returned (or the engine was just built).
+    pub fn snapshot(&self) -> Snapshot {
+        assert!(
+            self.now == 0.0,
+            "snapshots are taken at synchronisation points only"
+        );
+        Snapshot::of(self)
+    }
+
+    /// Positions of every sphere now (for tests and diagnostics).
+    pub fn positions(&self) -> Vec<V3> {
+        self.kin.iter().map(|k| k.pos_at(self.now)).collect()
+    }
+
+    /// Velocities of every sphere.
+    pub fn velocities(&self) -> Vec<V3> {
+        self.kin.iter().map(|k| k.v).collect()
+    }
+
+    /// Spins of every sphere.
+    pub fn spins(&self) -> Vec<V3> {
+        self.spin.clone()
+    }
+
+    /// Box edge.
+    pub fn box_length(&self) -> f64 {
+        self.bnd.length()
+    }
+
+    /// The Lees–Edwards boundary (offset, profile).
+    pub fn boundary(&self) -> &Boundary {
+        &self.bnd
+    }
+
+    /// Current clock time since the last rebase (0 at synchronisation points).
+    pub fn clock(&self) -> f64 {
+        self.now
+    }
+}

@@ -1,0 +1,79 @@
+//! `sweep sim`: one scene from flags, no store, JSON on stdout.
+
+use std::time::Instant;
+
+use anyhow::Result;
+use granular_engine::{Engine, ObservableSet, Report, Scene};
+use serde_json::{json, Map, Value};
+
+use crate::args::SimArgs;
+use crate::error::UsageError;
+
+/// Builds the scene of the flags; a bad value is a usage error naming the flag.
+pub fn scene_of(a: &SimArgs) -> Result<Scene, UsageError> {
+    let observables = match &a.observables {
+        Some(list) => {
+            ObservableSet::parse_list(list).map_err(|e| UsageError::flag("observables", e))?
+        }
+        None => Vec::new(),
+    };
+    let scene = Scene {
+        n: a.n,
+        phi: a.phi,
+        e: a.e,
+        beta0: a.beta0,
+        mu: a.mu,
+        shear: a.shear,
+        inertia: a.inertia,
+        collisions: a.collisions,
+        discard: a.discard,
+        seed: a.seed,
+        tc: a.tc,
+        cell_size: a.cell_size,
+        observables,
+    };
+    scene.validate().map_err(UsageError::scene)?;
+    Ok(scene)
+}
+
+/// Runs the scene and prints its JSON report.
+pub fn run(a: &SimArgs) -> Result<()> {
+    let scene = scene_of(a)?;
+    let start = Instant::now();
+    let mut engine = Engine::new(&scene).map_err(UsageError::scene)?;
+    engine.run()?;
+    let wall = start.elapsed().as_secs_f64();
+    let out = report_json(&scene, &engine.report(), wall);
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}
+
+/// The JSON of a run: scene, run, stats, conservation.
+pub fn report_json(scene: &Scene, r: &Report, wall_s: f64) -> Value {
+    let mut stats = Map::new();
+    for (name, est) in &r.stats {
+        stats.insert(
+            name.clone(),
+            json!({"mean": est.mean, "stderr": est.stderr, "blocks": est.blocks}),
+        );
+    }
+    json!({
+        "scene": scene,
+        "run": {
+            "collisions_per_particle": r.collisions_per_particle,
+            "collisions": r.collisions,
+            "events": r.events,
+            "wall_s": wall_s,
+            "collisions_per_s": r.collisions as f64 / wall_s.max(1e-9),
+            "steady": r.steady,
+            "steady_reason": r.steady_reason,
+            "drift_z": r.drift_z,
+            "tc_collisions": r.counters.tc_collisions,
+            "time": r.time,
+            "cells_per_side": r.cells_per_side,
+            "counters": r.counters,
+        },
+        "stats": stats,
+        "conservation": {"energy_drift": r.energy_drift, "momentum_drift": r.momentum_drift},
+    })
+}
