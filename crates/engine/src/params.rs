@@ -46,7 +46,7 @@ pub struct Scene {
     pub tc: f64,
     /// Cell edge of the neighbour grid in units of `d` (≥ 1); `None` picks one for the density.
     /// It changes no physics, only rounding, so it is part of the scene for reproducibility.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub cell_size: Option<f64>,
     /// Observables to measure; the empty list means the default set
     /// ([`Observable::DEFAULT`]).
@@ -191,9 +191,10 @@ pub fn fmt_value(v: f64) -> String {
 pub mod mu_serde {
     use serde::{de, Deserialize, Deserializer, Serializer};
 
-    /// Writes `μ`, as `"inf"` when infinite.
+    /// Writes `μ`, as `"inf"` when infinite in human-readable formats (JSON has no
+    /// infinity); binary formats get the plain number.
     pub fn serialize<S: Serializer>(mu: &f64, s: S) -> Result<S::Ok, S::Error> {
-        if mu.is_infinite() && *mu > 0.0 {
+        if s.is_human_readable() && mu.is_infinite() && *mu > 0.0 {
             s.serialize_str("inf")
         } else {
             s.serialize_f64(*mu)
@@ -207,6 +208,9 @@ pub mod mu_serde {
         enum NumOrStr {
             Num(f64),
             Str(String),
+        }
+        if !d.is_human_readable() {
+            return f64::deserialize(d);
         }
         match NumOrStr::deserialize(d)? {
             NumOrStr::Num(x) => Ok(x),

@@ -81,6 +81,7 @@ pub struct Engine {
     pub(crate) obs: ObservableSet,
     rule: CollisionRule,
     tc_rule: CollisionRule,
+    conservative: bool,
     pub(crate) bnd: Boundary,
     cells: Cells,
     pub(crate) kin: Vec<Kin>,
@@ -181,6 +182,7 @@ impl Engine {
         Engine {
             obs: scene.observable_set(),
             tc_rule: rule.elastic_smooth(),
+            conservative: scene.is_conservative(),
             rule,
             bnd: Boundary::new(l, scene.shear, m),
             cells: Cells::new(m, l, n),
@@ -323,7 +325,10 @@ impl Engine {
         self.bnd.nearest_image(&mut dr, &mut dv, now);
         let k = scale(1.0 / norm2(dr).sqrt(), dr);
         let tc = self.scene.tc;
-        let tc_fired = tc > 0.0 && (now - self.t_last[iu] < tc || now - self.t_last[ju] < tc);
+        // The TC model switches dissipation off; a conservative scene has none to switch off.
+        let tc_fired = tc > 0.0
+            && !self.conservative
+            && (now - self.t_last[iu] < tc || now - self.t_last[ju] < tc);
         let rule = if tc_fired { &self.tc_rule } else { &self.rule };
         // The impulse depends on the relative velocity only: compute it with the image of j,
         // apply it to both spheres as they are stored.

@@ -150,7 +150,10 @@ impl<const K: usize> Blocks<K> {
         let h = b / 2;
         let first = self.estimate_range(0, h, f);
         let second = self.estimate_range(b - h, b, f);
-        let se = (first.stderr.powi(2) + second.stderr.powi(2)).sqrt();
+        // A quantity conserved to rounding (T of an elastic gas) has errors of order 1e-15:
+        // differences below 1e-9 of the value are not drift.
+        let floor = 1e-9 * first.mean.abs().max(second.mean.abs());
+        let se = (first.stderr.powi(2) + second.stderr.powi(2) + floor * floor).sqrt();
         Some((second.mean - first.mean) / se)
     }
 }

@@ -1,0 +1,63 @@
+//! A scene and its seed determine every number: the same run twice is identical, and a run
+//! saved half-way and restored into a fresh engine finishes bit for bit like one that never
+//! stopped.
+
+mod common;
+
+use common::scene;
+use granular_engine::{Engine, Snapshot, Status};
+
+fn scene_under_test() -> granular_engine::Scene {
+    let mut s = scene(300, 0.05, 0.8, 0.3, 0.2, 1.0);
+    s.collisions = 800.0;
+    s.discard = 150.0;
+    s
+}
+
+#[test]
+fn same_scene_same_numbers() {
+    let s = scene_under_test();
+    let (_, a) = common::run(&s);
+    let (_, b) = common::run(&s);
+    assert_eq!(a, b);
+    let mut other = s.clone();
+    other.seed += 1;
+    let (_, c) = common::run(&other);
+    assert_ne!(a.stats, c.stats);
+}
+
+#[test]
+fn restored_snapshot_continues_bit_identically() {
+    let s = scene_under_test();
+    let (ea, a) = common::run(&s);
+
+    let mut eb = Engine::new(&s).unwrap();
+    let mut snap = None;
+    while eb.advance().unwrap() == Status::Paused {
+        if snap.is_none() && eb.collisions_per_particle() >= 400.0 {
+            snap = Some(eb.snapshot());
+        }
+    }
+    let snap = snap.expect("a synchronisation point half-way");
+    // Through bytes, as a checkpoint would be stored.
+    let bytes = postcard::to_stdvec(&snap).unwrap();
+    let back: Snapshot = postcard::from_bytes(&bytes).unwrap();
+    assert_eq!(back, snap);
+    let mut ec = Engine::restore(back, Some(&s)).unwrap();
+    ec.run().unwrap();
+    let c = ec.report();
+    assert_eq!(a, c, "restored run differs from the uninterrupted one");
+    // Name the culprit, were they to differ: the sphere states themselves.
+    assert_eq!(ea.positions(), ec.positions());
+    assert_eq!(ea.spins(), ec.spins());
+}
+
+#[test]
+fn snapshot_of_another_scene_is_refused() {
+    let s = scene_under_test();
+    let e = Engine::new(&s).unwrap();
+    let snap = e.snapshot();
+    let mut other = s.clone();
+    other.e = 0.5;
+    assert!(Engine::restore(snap, Some(&other)).is_err());
+}

@@ -1,0 +1,71 @@
+//! Stiff and extreme scenes run to completion with finite numbers, or say why not.
+
+mod common;
+
+use common::{min_pair_distance, run, scene, stat};
+
+fn all_finite(r: &granular_engine::Report) -> bool {
+    r.stats.iter().all(|(_, e)| e.mean.is_finite()) && r.energy_drift.is_finite()
+}
+
+/// e = 0.05 at φ = 0.3 collapses without the TC model; with it the run ends, counts how
+/// often it fired, and keeps spheres apart.
+#[test]
+fn strongly_inelastic_dense_gas_runs_through_collapse() {
+    let mut s = scene(300, 0.3, 0.05, 0.0, 0.5, 1.0);
+    s.collisions = 300.0;
+    s.discard = 100.0;
+    s.tc = 1e-4;
+    let (e, r) = run(&s);
+    assert!(all_finite(&r));
+    assert!(r.counters.tc_collisions > 0, "the TC model never fired");
+    assert!(min_pair_distance(&e) > 1.0 - 1e-6);
+}
+
+/// Nearly frictionless (μ = 1e-6): almost every collision slides, spins barely change.
+#[test]
+fn tiny_friction_is_nearly_smooth() {
+    let mut s = scene(500, 0.01, 0.9, 0.5, 1e-6, 1.0);
+    s.collisions = 600.0;
+    let (_, r) = run(&s);
+    assert!(all_finite(&r));
+    let sliding = r.counters.sliding as f64 / r.collisions as f64;
+    assert!(sliding > 0.99, "sliding fraction {sliding}");
+}
+
+/// e = 1 and β0 = 1 (μ = ∞) under shear dissipates nothing: T grows without bound, and the
+/// run is flagged not steady while its dimensionless statistics stay finite.
+#[test]
+fn conservative_sheared_gas_is_flagged_not_steady() {
+    let mut s = scene(300, 0.01, 1.0, 1.0, f64::INFINITY, 1.0);
+    s.collisions = 600.0;
+    let (_, r) = run(&s);
+    assert!(!r.steady);
+    assert!(all_finite(&r));
+    let ratio = stat(&r, "ratio").mean;
+    assert!(ratio > 0.0 && ratio < 1.0);
+}
+
+/// Two spheres in a box: the smallest system runs.
+#[test]
+fn two_spheres_run() {
+    let mut s = scene(2, 0.01, 0.9, 0.0, f64::INFINITY, 1.0);
+    s.collisions = 2000.0;
+    s.discard = 100.0;
+    let (_, r) = run(&s);
+    assert_eq!(r.collisions, 2000);
+    assert!(all_finite(&r));
+}
+
+/// Out-of-range scenes are refused with the field named, never run.
+#[test]
+fn invalid_scenes_are_refused() {
+    let mut s = scene(100, 0.01, 0.9, 0.0, 1.0, 1.0);
+    s.phi = 0.8;
+    let msg = granular_engine::Engine::new(&s).err().unwrap().to_string();
+    assert!(msg.starts_with("phi"), "{msg}");
+    let mut s = scene(2, 0.5, 0.9, 0.0, 1.0, 1.0);
+    s.phi = 0.5;
+    let msg = granular_engine::Engine::new(&s).err().unwrap().to_string();
+    assert!(msg.contains("box"), "{msg}");
+}

@@ -1,0 +1,121 @@
+//! Uniform shear flow: the temperature ratio against kinetic theory (paper Eq. 15), the
+//! Lees–Edwards profile, no lost or overlapping spheres, and independence of the cell size.
+
+mod common;
+
+use common::{close, min_pair_distance, run, scene, stat};
+use granular_engine::{Engine, Status};
+
+/// Eq. 15: θ/(θ+T) = η₂ / (1 + η₂ (1 − 𝓘⁻¹)), η₂ = (1+β) / (2 (1 + 𝓘⁻¹)), for e = 1 and the
+/// constant-β model (Lun 1991 via Gayen & Alam 2006); the paper finds it accurate at e = 1.
+fn eq15(beta: f64, inertia: f64) -> f64 {
+    let eta2 = (1.0 + beta) / (2.0 * (1.0 + 1.0 / inertia));
+    eta2 / (1.0 + eta2 * (1.0 - 1.0 / inertia))
+}
+
+#[test]
+fn temperature_ratio_follows_eq15_at_e_1() {
+    for beta in [-0.5, 0.0, 0.5] {
+        let mut s = scene(500, 0.01, 1.0, beta, f64::INFINITY, 1.0);
+        s.collisions = 1500.0;
+        s.discard = 500.0;
+        let (_, r) = run(&s);
+        let ratio = stat(&r, "ratio");
+        let theory = eq15(beta, 0.4);
+        assert!(
+            close(ratio.mean, theory, ratio.stderr, 3.0, 0.04),
+            "β {beta}: {} ± {} vs Eq. 15 {theory}",
+            ratio.mean,
+            ratio.stderr
+        );
+        assert!(r.steady, "β {beta}: {:?}", r.steady_reason);
+    }
+}
+
+/// The mean streamwise velocity, binned in y over many snapshots, is γ(y − L/2).
+#[test]
+fn streamwise_profile_is_linear_with_the_shear_rate() {
+    let gamma = 0.7;
+    let mut s = scene(1000, 0.02, 0.8, 0.0, 0.5, gamma);
+    s.collisions = 1500.0;
+    let mut e = Engine::new(&s).unwrap();
+    let bins = 10;
+    let l = e.box_length();
+    let (mut sum, mut cnt) = (vec![0.0; bins], vec![0usize; bins]);
+    while e.advance().unwrap() == Status::Paused {
+        if e.collisions_per_particle() < 300.0 {
+            continue;
+        }
+        for (r, v) in e.positions().iter().zip(e.velocities()) {
+            let b = ((r[1] / l * bins as f64) as usize).min(bins - 1);
+            sum[b] += v[0];
+            cnt[b] += 1;
+        }
+    }
+    // Least-squares slope of u_x(y).
+    let ys: Vec<f64> = (0..bins)
+        .map(|b| (b as f64 + 0.5) * l / bins as f64)
+        .collect();
+    let us: Vec<f64> = (0..bins).map(|b| sum[b] / cnt[b] as f64).collect();
+    let ym = ys.iter().sum::<f64>() / bins as f64;
+    let um = us.iter().sum::<f64>() / bins as f64;
+    let slope = ys
+        .iter()
+        .zip(&us)
+        .map(|(y, u)| (y - ym) * (u - um))
+        .sum::<f64>()
+        / ys.iter().map(|y| (y - ym).powi(2)).sum::<f64>();
+    assert!(
+        (slope / gamma - 1.0).abs() < 0.05,
+        "slope {slope} vs γ {gamma}"
+    );
+    assert!(um.abs() < 0.05 * gamma * l, "mean flow {um}");
+}
+
+/// A long sheared run keeps every sphere inside the box and none overlapping.
+#[test]
+fn long_sheared_run_loses_and_overlaps_nothing() {
+    let mut s = scene(400, 0.2, 0.7, 0.4, 0.3, 1.0);
+    s.collisions = 3000.0;
+    let (e, r) = run(&s);
+    let l = e.box_length();
+    for p in e.positions() {
+        assert!(
+            p.iter().all(|&x| x > -1e-9 && x < l + 1e-9),
+            "{p:?} outside [0, {l}]"
+        );
+    }
+    assert_eq!(e.positions().len(), 400);
+    let d = min_pair_distance(&e);
+    assert!(d > 1.0 - 1e-9, "closest pair at {d}");
+    assert!(r.counters.le_crossings > 1000 && r.counters.epochs > 100);
+}
+
+/// The neighbour grid is bookkeeping: unit cells and the automatic (larger) cells give the
+/// same physics within the errors.
+#[test]
+fn results_do_not_depend_on_the_cell_size() {
+    let base = {
+        let mut s = scene(800, 0.01, 0.9, 0.0, 0.1, 1.0);
+        s.collisions = 1200.0;
+        s.discard = 400.0;
+        s
+    };
+    let mut unit = base.clone();
+    unit.cell_size = Some(1.0);
+    let (ea, a) = run(&base);
+    let (eb, b) = run(&unit);
+    assert!(eb.cells_per_side() > 2 * ea.cells_per_side());
+    for name in ["T", "ratio", "lambda", "collision_frequency"] {
+        let (x, y) = (stat(&a, name), stat(&b, name));
+        let se = (x.stderr.powi(2) + y.stderr.powi(2)).sqrt();
+        assert!(
+            (x.mean - y.mean).abs() < 4.0 * se + 1e-3 * x.mean.abs(),
+            "{name}: {} ± {} vs {} ± {}",
+            x.mean,
+            x.stderr,
+            y.mean,
+            y.stderr
+        );
+    }
+}
