@@ -1,0 +1,350 @@
+//! The job life cycle: claim, heartbeat, fail, release; and listing jobs.
+//!
+//! What counts as an attempt: `jobs.attempts` is the number of times the job was *started*
+//! by [`Store::claim_job`] — from `pending` (first run, or a retry after
+//! [`Store::fail_job`]) or by taking over a `running` job whose heartbeat went stale. Resuming
+//! a job put back by [`Store::release_job`] (Ctrl-C) is not a new attempt.
+
+use rusqlite::{Connection, OptionalExtension, Row, TransactionBehavior};
+use serde::Serialize;
+
+use crate::checkpoints::{clear_progress, delete_checkpoint, load_checkpoint, set_progress};
+use crate::migrations::{JOBS, SWEEP_JOBS};
+use crate::sweeps::resolve_sweep;
+use crate::{
+    check_amount, check_nonempty, unix_now, CheckpointStatus, JobId, JobState, Result, Store,
+    StoreError,
+};
+
+/// A job claimed by [`Store::claim_job`]: the worker now holds it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Claim {
+    /// The job.
+    pub job: JobId,
+    /// Identity of its canonical scene.
+    pub hash: String,
+    /// The scene, JSON text.
+    pub scene: String,
+    /// Attempts including this one.
+    pub attempts: u32,
+    /// Why the job was claimable.
+    pub origin: ClaimOrigin,
+    /// What to resume from. `Valid` only if the checksum matched; a `Corrupt` one has been
+    /// discarded, with the job's partial statistics.
+    pub checkpoint: CheckpointStatus,
+}
+
+/// Why a job was claimable.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ClaimOrigin {
+    /// It was pending: never run, or to be retried after a failure. A new attempt.
+    Pending,
+    /// It was put back by [`Store::release_job`]. Not a new attempt.
+    Released,
+    /// It was running but its worker stopped heartbeating. A new attempt.
+    Stale {
+        /// The worker that held it.
+        previous_worker: String,
+        /// Its last heartbeat, unix seconds.
+        last_heartbeat: f64,
+    },
+}
+
+/// One job, as listed by [`Store::jobs`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct JobRow {
+    /// Its id.
+    pub id: JobId,
+    /// Identity of its canonical scene.
+    pub hash: String,
+    /// The scene, JSON text.
+    pub scene: String,
+    /// Where it is in its life cycle.
+    pub state: JobState,
+    /// Starts so far (see the module documentation).
+    pub attempts: u32,
+    /// Why the latest attempt failed (cleared when the job is done).
+    pub last_error: Option<String>,
+    /// The worker holding it, or that last held it.
+    pub worker: Option<String>,
+    /// Its worker's latest heartbeat, unix seconds.
+    pub heartbeat: Option<f64>,
+    /// Collisions per particle of its current state.
+    pub progress: f64,
+    /// Wall seconds spent on its current state.
+    pub wall_s: f64,
+    /// Unix seconds when planned.
+    pub created_at: f64,
+    /// Unix seconds of the latest claim.
+    pub started_at: Option<f64>,
+    /// Unix seconds when it became done or failed.
+    pub finished_at: Option<f64>,
+}
+
+impl Store {
+    /// Atomically claims the lowest-id claimable job for `worker` at time `now` (unix
+    /// seconds), or returns `None` if there is none.
+    ///
+    /// Claimable are: a `pending` job with `attempts < max_attempts`; a `pending` job put
+    /// back by [`Store::release_job`], whatever its attempts, since resuming it is not a
+    /// new attempt; a `running` job whose heartbeat is older than `now - stale_after_s`
+    /// (its worker died) with `attempts < max_attempts`. A stale `running` job that has no
+    /// attempt left is marked `failed` instead, with an error naming its worker. Pending
+    /// jobs without attempts left stay pending (a later run with a larger `max_attempts`
+    /// may take them).
+    ///
+    /// The claimed job becomes `running` with this worker and `heartbeat = now`. Its latest
+    /// checkpoint comes verified in [`Claim::checkpoint`]; unless it is `Valid`, the job
+    /// restarts from scratch, so its checkpoint and partial statistics are deleted and its
+    /// progress reset, in the same transaction. With a `Valid` one, progress and wall time
+    /// are reset to the checkpoint's (work after it is lost).
+    pub fn claim_job(
+        &mut self,
+        worker: &str,
+        now: f64,
+        stale_after_s: f64,
+        max_attempts: u32,
+    ) -> Result<Option<Claim>> {
+        check_nonempty("worker", worker)?;
+        check_amount("now", now)?;
+        if stale_after_s.is_nan() || stale_after_s < 0.0 {
+            return Err(StoreError::Invalid {
+                what: "stale_after_s",
+                reason: format!("must be >= 0 (may be infinite), got {stale_after_s}"),
+            });
+        }
+        let cutoff = now - stale_after_s;
+        let tx = self
+            .conn
+            .transaction_with_behavior(TransactionBehavior::Immediate)?;
+        fail_exhausted_stale(&tx, cutoff, max_attempts)?;
+
+        let pick = format!(
+            "SELECT id, hash, scene, state, attempts, released, worker, heartbeat FROM {JOBS}
+             WHERE (state = 'pending' AND (released = 1 OR attempts < ?1))
+                OR (state = 'running' AND heartbeat < ?2 AND attempts < ?1)
+             ORDER BY id LIMIT 1"
+        );
+        let picked = tx
+            .prepare_cached(&pick)?
+            .query_row((max_attempts, cutoff), |r| {
+                Ok((
+                    r.get::<_, JobId>(0)?,
+                    r.get::<_, String>(1)?,
+                    r.get::<_, String>(2)?,
+                    r.get::<_, JobState>(3)?,
+                    r.get::<_, u32>(4)?,
+                    r.get::<_, bool>(5)?,
+                    r.get::<_, Option<String>>(6)?,
+                    r.get::<_, Option<f64>>(7)?,
+                ))
+            })
+            .optional()?;
+        let Some((job, hash, scene, state, attempts, released, previous, heartbeat)) = picked
+        else {
+            tx.commit()?; // keeps the stale jobs just marked failed
+            return Ok(None);
+        };
+        let origin = match state {
+            JobState::Running => ClaimOrigin::Stale {
+                previous_worker: previous.unwrap_or_default(),
+                last_heartbeat: heartbeat.unwrap_or(f64::NAN),
+            },
+            _ if released => ClaimOrigin::Released,
+            _ => ClaimOrigin::Pending,
+        };
+        let attempts = match origin {
+            ClaimOrigin::Released => attempts,
+            _ => attempts + 1,
+        };
+        let start = format!(
+            "UPDATE {JOBS} SET state = 'running', worker = ?2, heartbeat = ?3, started_at = ?3,
+                 attempts = ?4, released = 0
+             WHERE id = ?1"
+        );
+        tx.prepare_cached(&start)?
+            .execute((job, worker, now, attempts))?;
+
+        let checkpoint = load_checkpoint(&tx, job)?;
+        match &checkpoint {
+            CheckpointStatus::Valid(c) => {
+                set_progress(&tx, job, c.collisions_per_particle, c.wall_s)?
+            }
+            CheckpointStatus::Absent | CheckpointStatus::Corrupt { .. } => {
+                clear_progress(&tx, job)?
+            }
+        }
+        tx.commit()?;
+        Ok(Some(Claim {
+            job,
+            hash,
+            scene,
+            attempts,
+            origin,
+            checkpoint,
+        }))
+    }
+
+    /// Records that `worker` is alive and working on `job`, if it still holds the job;
+    /// returns whether it does. `false` means the job was taken over: stop working on it.
+    pub fn heartbeat(
+        &mut self,
+        job: JobId,
+        worker: &str,
+        now: f64,
+        progress: f64,
+        wall_s: f64,
+    ) -> Result<bool> {
+        check_amount("now", now)?;
+        check_amount("progress", progress)?;
+        check_amount("wall_s", wall_s)?;
+        let sql = format!(
+            "UPDATE {JOBS} SET heartbeat = ?3, progress = ?4, wall_s = ?5
+             WHERE id = ?1 AND state = 'running' AND worker = ?2"
+        );
+        let changed = self
+            .conn
+            .prepare_cached(&sql)?
+            .execute((job, worker, now, progress, wall_s))?;
+        Ok(changed == 1)
+    }
+
+    /// Records that the current attempt of `job` failed with `error`, if `worker` holds the
+    /// job. Returns the new state — `Pending` (to be retried, from its checkpoint if any)
+    /// while `attempts < max_attempts`, else `Failed` (its checkpoint is deleted, its partial
+    /// statistics kept) — or `None` if `worker` does not hold the job (nothing written).
+    pub fn fail_job(
+        &mut self,
+        job: JobId,
+        worker: &str,
+        error: &str,
+        max_attempts: u32,
+    ) -> Result<Option<JobState>> {
+        let tx = self
+            .conn
+            .transaction_with_behavior(TransactionBehavior::Immediate)?;
+        let Some(attempts) = owned_attempts(&tx, job, worker)? else {
+            return Ok(None);
+        };
+        let state = if attempts < max_attempts {
+            JobState::Pending
+        } else {
+            delete_checkpoint(&tx, job)?;
+            JobState::Failed
+        };
+        let finished_at = (state == JobState::Failed).then(unix_now);
+        let sql = format!(
+            "UPDATE {JOBS} SET state = ?2, last_error = ?3, finished_at = ?4, released = 0
+             WHERE id = ?1"
+        );
+        tx.prepare_cached(&sql)?
+            .execute((job, state, error, finished_at))?;
+        tx.commit()?;
+        Ok(Some(state))
+    }
+
+    /// Puts `job` back to `pending`, keeping its checkpoint, statistics and attempts, if
+    /// `worker` holds it; returns whether it did. For an orderly stop (Ctrl-C): checkpoint
+    /// first, then release. The next claim resumes it and does not count a new attempt.
+    pub fn release_job(&mut self, job: JobId, worker: &str) -> Result<bool> {
+        let sql = format!(
+            "UPDATE {JOBS} SET state = 'pending', released = 1
+             WHERE id = ?1 AND state = 'running' AND worker = ?2"
+        );
+        let changed = self.conn.prepare_cached(&sql)?.execute((job, worker))?;
+        Ok(changed == 1)
+    }
+
+    /// The job with this id, if any.
+    pub fn job(&self, id: JobId) -> Result<Option<JobRow>> {
+        let sql = format!("SELECT {JOB_COLUMNS} FROM {JOBS} WHERE id = ?1");
+        let row = self
+            .conn
+            .prepare_cached(&sql)?
+            .query_row([id], job_row)
+            .optional()?;
+        Ok(row)
+    }
+
+    /// The job with this scene hash, if any.
+    pub fn job_by_hash(&self, hash: &str) -> Result<Option<JobRow>> {
+        let sql = format!("SELECT {JOB_COLUMNS} FROM {JOBS} WHERE hash = ?1");
+        let row = self
+            .conn
+            .prepare_cached(&sql)?
+            .query_row([hash], job_row)
+            .optional()?;
+        Ok(row)
+    }
+
+    /// The jobs of one sweep, or all jobs, by id. An unknown sweep name is
+    /// [`StoreError::UnknownSweep`].
+    pub fn jobs(&self, sweep: Option<&str>) -> Result<Vec<JobRow>> {
+        let sweep = resolve_sweep(&self.conn, sweep)?;
+        let sql = format!(
+            "SELECT {JOB_COLUMNS} FROM {JOBS}
+             WHERE ?1 IS NULL OR id IN (SELECT job_id FROM {SWEEP_JOBS} WHERE sweep_id = ?1)
+             ORDER BY id"
+        );
+        let mut stmt = self.conn.prepare_cached(&sql)?;
+        let rows = stmt.query_map([sweep], job_row)?;
+        Ok(rows.collect::<rusqlite::Result<_>>()?)
+    }
+}
+
+const JOB_COLUMNS: &str = "id, hash, scene, state, attempts, last_error, worker, heartbeat, \
+                           progress, wall_s, created_at, started_at, finished_at";
+
+fn job_row(r: &Row<'_>) -> rusqlite::Result<JobRow> {
+    Ok(JobRow {
+        id: r.get(0)?,
+        hash: r.get(1)?,
+        scene: r.get(2)?,
+        state: r.get(3)?,
+        attempts: r.get(4)?,
+        last_error: r.get(5)?,
+        worker: r.get(6)?,
+        heartbeat: r.get(7)?,
+        progress: r.get(8)?,
+        wall_s: r.get(9)?,
+        created_at: r.get(10)?,
+        started_at: r.get(11)?,
+        finished_at: r.get(12)?,
+    })
+}
+
+/// The attempts of `job` if `worker` holds it (it is `running` under that name).
+fn owned_attempts(conn: &Connection, job: JobId, worker: &str) -> Result<Option<u32>> {
+    let sql =
+        format!("SELECT attempts FROM {JOBS} WHERE id = ?1 AND state = 'running' AND worker = ?2");
+    let attempts = conn
+        .prepare_cached(&sql)?
+        .query_row((job, worker), |r| r.get(0))
+        .optional()?;
+    Ok(attempts)
+}
+
+/// Whether `worker` holds `job`.
+pub(crate) fn owns(conn: &Connection, job: JobId, worker: &str) -> Result<bool> {
+    Ok(owned_attempts(conn, job, worker)?.is_some())
+}
+
+/// Marks `failed` the running jobs whose worker stopped heartbeating before `cutoff` and
+/// that have no attempt left, and deletes their checkpoints.
+fn fail_exhausted_stale(conn: &Connection, cutoff: f64, max_attempts: u32) -> Result<()> {
+    let sql = format!(
+        "UPDATE {JOBS} SET state = 'failed', finished_at = ?3,
+             last_error = printf('worker %s stopped sending heartbeats (last at unix time %.0f) \
+                                  during attempt %d of %d', worker, heartbeat, attempts, ?1)
+         WHERE state = 'running' AND heartbeat < ?2 AND attempts >= ?1
+         RETURNING id"
+    );
+    let mut stmt = conn.prepare_cached(&sql)?;
+    let failed = stmt
+        .query_map((max_attempts, cutoff, unix_now()), |r| r.get::<_, JobId>(0))?
+        .collect::<rusqlite::Result<Vec<_>>>()?;
+    for job in failed {
+        delete_checkpoint(conn, job)?;
+    }
+    Ok(())
+}

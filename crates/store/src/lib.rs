@@ -1,0 +1,300 @@
+//! SQLite persistence of `sweep`: sweeps, jobs, checkpoints and results.
+//!
+//! The store knows nothing of physics. Grids, scenes and curves come in and go out as JSON
+//! text (validated as JSON, never interpreted), engine state as opaque bytes, statistics as
+//! `(name, mean, stderr, …)` rows. The schema, every column and the reasons for it are in
+//! `docs/store.md`; the job life cycle is summarised on [`Store::claim_job`].
+//!
+//! ```text
+//!   plan_sweep / add_job ──► pending ──claim_job──► running ──finish_job──► done
+//!                              ▲  ▲                  │  │
+//!                  release_job │  └──fail_job (attempts < max)
+//!                              └─────────────────────┘  └──fail_job (attempts = max)──► failed
+//! ```
+//!
+//! # Locking/Concurrency
+//!
+//! One [`Store`] is one SQLite connection: it is `Send` but not `Sync`, so open one per thread.
+//! Any number of `Store`s, in any number of threads and processes, may use one file at once.
+//! The file is in WAL mode, so readers never block the writer nor each other. Every operation
+//! that writes more than one row runs in a single `BEGIN IMMEDIATE` transaction (migrations in
+//! `BEGIN EXCLUSIVE`), so it takes the write lock up front and either commits whole or leaves
+//! nothing behind; a connection that finds the lock taken waits up to [`BUSY_TIMEOUT`] before
+//! failing with "database is locked". Claiming a job is one such transaction — select the
+//! lowest eligible id, mark it running for this worker — so two workers never claim the same
+//! job. Every call that a worker makes about a job it claimed (`heartbeat`, `save_checkpoint`,
+//! `finish_job`, `fail_job`, `release_job`, `discard_checkpoint`) checks inside its
+//! transaction that the job is still `running` with this worker's name and otherwise writes
+//! nothing and returns `false`/`None`: the job was taken over after its heartbeat went stale.
+//! Worker names must therefore be unique among live workers on one file; [`worker_id`] makes
+//! such names.
+//!
+//! # Compatibility
+//!
+//! The schema version is `PRAGMA user_version`; [`SCHEMA_VERSION`] is the number of entries of
+//! an append-only list of migrations, and opening an older store upgrades it in place. A store
+//! written by a newer program is refused with [`StoreError::NewerSchema`] and not modified.
+//! Files that are not SQLite databases ([`StoreError::NotADatabase`]), or SQLite databases of
+//! another application (recognised by `PRAGMA application_id`, [`StoreError::NotAStore`]), are
+//! refused before anything is written to them. Checkpoint blobs carry the caller's
+//! `format_version` and a 64-bit FNV-1a checksum ([`fnv1a64`]) computed here; a blob whose
+//! checksum does not match is reported as [`CheckpointStatus::Corrupt`] and discarded, never
+//! handed out. The store does not know which engine formats are readable: a caller that cannot
+//! decode a valid blob calls [`Store::discard_checkpoint`] and starts over.
+//!
+//! # Performance
+//!
+//! All statements go through `prepare_cached`. `synchronous = NORMAL` in WAL mode makes a
+//! commit cost a WAL append, not an fsync; an application crash loses nothing committed, a
+//! power loss may roll back the last few commits (a job then resumes from its previous
+//! checkpoint). Claiming searches only the pending and running rows, through the index
+//! `jobs(state, id)`, so done jobs cost it nothing. A checkpoint is written and read
+//! whole, and its checksum costs one pass over the bytes (about 1 s/GB); claiming a job with a
+//! large checkpoint holds the write lock for that read. SQLite limits one blob to 1 GB.
+//! Statistics rows are `WITHOUT ROWID` tables keyed by job, so reading one job's series is a
+//! range scan.
+
+#![warn(missing_docs)]
+
+mod checkpoints;
+mod error;
+mod ids;
+mod jobs;
+mod migrations;
+mod results;
+mod status;
+mod sweeps;
+
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use rusqlite::Connection;
+
+pub use checkpoints::{fnv1a64, Checkpoint, CheckpointStatus, NewCheckpoint};
+pub use error::{Result, StoreError};
+pub use ids::{JobId, JobState, SweepId};
+pub use jobs::{Claim, ClaimOrigin, JobRow};
+pub use migrations::SCHEMA_VERSION;
+pub use results::{Curve, JobResult, Scalar, ScalarRow, SeriesPoint};
+pub use status::{StateCounts, Status, SweepStatus};
+pub use sweeps::{AddedJobs, PlanOutcome, SweepRow};
+
+/// How long a connection waits for another one's write lock before giving up.
+pub const BUSY_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// WAL file size kept after a checkpoint of the WAL (bytes); large checkpoint blobs would
+/// otherwise leave a WAL file as large as the largest burst of writes.
+const JOURNAL_SIZE_LIMIT: i64 = 64 * 1024 * 1024;
+
+/// A connection to one store file. See the crate documentation for the rules of concurrent use.
+#[derive(Debug)]
+pub struct Store {
+    conn: Connection,
+    path: PathBuf,
+}
+
+impl Store {
+    /// Opens the store at `path`, creating the file if it is missing, and brings its schema
+    /// up to [`SCHEMA_VERSION`].
+    ///
+    /// Sets WAL journal mode, `synchronous = NORMAL`, `foreign_keys = ON` and a busy timeout
+    /// of [`BUSY_TIMEOUT`]. Refuses, without writing to the file, one that is not an SQLite
+    /// database ([`StoreError::NotADatabase`]), a database of another application
+    /// ([`StoreError::NotAStore`]) and a store of a newer schema
+    /// ([`StoreError::NewerSchema`]).
+    pub fn open(path: impl AsRef<Path>) -> Result<Store> {
+        let path = path.as_ref();
+        let conn = Connection::open(path).map_err(|e| open_error(path, e))?;
+        Store::init(conn, path.to_path_buf())
+    }
+
+    /// Opens a private, empty store in memory (for tests and dry runs).
+    pub fn open_in_memory() -> Result<Store> {
+        let path = PathBuf::from(":memory:");
+        let conn = Connection::open_in_memory().map_err(|e| open_error(&path, e))?;
+        Store::init(conn, path)
+    }
+
+    fn init(mut conn: Connection, path: PathBuf) -> Result<Store> {
+        let setup = |conn: &mut Connection| -> Result<()> {
+            conn.busy_timeout(BUSY_TIMEOUT)?;
+            // Reading the header first detects a non-database before any pragma writes it.
+            migrations::check_identity(conn, &path)?;
+            enable_wal(conn)?;
+            conn.pragma_update(None, "synchronous", "NORMAL")?;
+            conn.pragma_update(None, "journal_size_limit", JOURNAL_SIZE_LIMIT)?;
+            // Must be set outside a transaction, so before migrating.
+            conn.pragma_update(None, "foreign_keys", true)?;
+            migrations::migrate(conn, migrations::MIGRATIONS, &path)?;
+            conn.set_prepared_statement_cache_capacity(64);
+            Ok(())
+        };
+        match setup(&mut conn) {
+            Ok(()) => Ok(Store { conn, path }),
+            Err(StoreError::Sqlite(e)) => Err(open_error(&path, e)),
+            Err(e) => Err(e),
+        }
+    }
+
+    /// The path this store was opened with (`:memory:` for [`Store::open_in_memory`]).
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+/// Switches the file to WAL mode unless it is already (or is in memory).
+///
+/// Changing the journal mode needs an exclusive lock, and SQLite reports `SQLITE_BUSY` at
+/// once instead of calling the busy handler when another connection holds any lock — which
+/// happens when several processes open a new file together. So retry until [`BUSY_TIMEOUT`].
+fn enable_wal(conn: &Connection) -> rusqlite::Result<()> {
+    let mode: String = conn.pragma_query_value(None, "journal_mode", |row| row.get(0))?;
+    if mode.eq_ignore_ascii_case("wal") || mode.eq_ignore_ascii_case("memory") {
+        return Ok(());
+    }
+    let deadline = Instant::now() + BUSY_TIMEOUT;
+    loop {
+        match conn
+            .pragma_update_and_check(None, "journal_mode", "WAL", |row| row.get::<_, String>(0))
+        {
+            Ok(_) => return Ok(()),
+            Err(e)
+                if e.sqlite_error_code() == Some(rusqlite::ErrorCode::DatabaseBusy)
+                    && Instant::now() < deadline =>
+            {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+/// Classifies an error met while opening: "not a database" gets its own variant.
+fn open_error(path: &Path, e: rusqlite::Error) -> StoreError {
+    if e.sqlite_error_code() == Some(rusqlite::ErrorCode::NotADatabase) {
+        StoreError::NotADatabase {
+            path: path.to_path_buf(),
+        }
+    } else {
+        StoreError::Open {
+            path: path.to_path_buf(),
+            cause: e,
+        }
+    }
+}
+
+/// A worker name unique among live workers: process id, process start time and `index`,
+/// e.g. `"p4242-18f3a2b1c0d-w1"`.
+pub fn worker_id(index: usize) -> String {
+    static START: OnceLock<u128> = OnceLock::new();
+    let start = START.get_or_init(|| {
+        SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map_or(0, |d| d.as_micros())
+    });
+    format!("p{}-{start:x}-w{index}", std::process::id())
+}
+
+/// Wall-clock time in unix seconds, used for the informational timestamps (`created_at`,
+/// `saved_at`, `finished_at`). Scheduling times (heartbeats) always come from the caller.
+pub(crate) fn unix_now() -> f64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
+/// Checks that `text` is one well-formed JSON value.
+pub(crate) fn check_json(what: impl FnOnce() -> String, text: &str) -> Result<()> {
+    serde_json::from_str::<serde::de::IgnoredAny>(text)
+        .map(|_| ())
+        .map_err(|source| StoreError::InvalidJson {
+            what: what(),
+            source,
+        })
+}
+
+/// Checks that `value` is finite and not negative.
+pub(crate) fn check_amount(what: &'static str, value: f64) -> Result<()> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(StoreError::Invalid {
+            what,
+            reason: format!("must be a finite number >= 0, got {value}"),
+        })
+    }
+}
+
+/// Checks that `value` is not empty.
+pub(crate) fn check_nonempty(what: &'static str, value: &str) -> Result<()> {
+    if value.is_empty() {
+        Err(StoreError::Invalid {
+            what,
+            reason: "must not be empty".to_string(),
+        })
+    } else {
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn worker_ids_differ_by_index_and_name_the_process() {
+        let a = worker_id(0);
+        let b = worker_id(1);
+        assert_ne!(a, b);
+        assert!(a.starts_with(&format!("p{}-", std::process::id())), "{a}");
+        assert_eq!(a, worker_id(0), "stable within a process");
+    }
+
+    #[test]
+    fn in_memory_store_has_foreign_keys_on() {
+        let store = Store::open_in_memory().unwrap();
+        let on: bool = store
+            .conn
+            .pragma_query_value(None, "foreign_keys", |r| r.get(0))
+            .unwrap();
+        assert!(on);
+        assert_eq!(store.path(), Path::new(":memory:"));
+    }
+
+    #[test]
+    fn a_file_store_has_every_pragma_set() {
+        let dir =
+            std::env::temp_dir().join(format!("granular-store-pragmas-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("sweep.db");
+        let store = Store::open(&path).unwrap();
+        let int = |name: &str| -> i64 {
+            store
+                .conn
+                .pragma_query_value(None, name, |r| r.get(0))
+                .unwrap()
+        };
+        assert_eq!(int("foreign_keys"), 1);
+        assert_eq!(int("synchronous"), 1, "NORMAL");
+        assert_eq!(int("journal_size_limit"), JOURNAL_SIZE_LIMIT);
+        assert_eq!(int("busy_timeout"), BUSY_TIMEOUT.as_millis() as i64);
+        let mode: String = store
+            .conn
+            .pragma_query_value(None, "journal_mode", |r| r.get(0))
+            .unwrap();
+        assert_eq!(mode, "wal");
+        drop(store);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn check_json_names_what_was_wrong() {
+        let err = check_json(|| "scene of job abc".into(), "{\"e\": ").unwrap_err();
+        assert!(err.to_string().contains("scene of job abc"), "{err}");
+        check_json(|| unreachable!(), "{\"e\": [1, 2.5, \"inf\"]}").unwrap();
+        assert!(check_amount("wall_s", f64::NAN).is_err());
+        assert!(check_amount("wall_s", -1.0).is_err());
+        check_amount("wall_s", 0.0).unwrap();
+    }
+}

@@ -1,0 +1,302 @@
+//! The schema: table names and an append-only list of migrations.
+//!
+//! `PRAGMA user_version` is the number of migrations applied. [`migrate`] applies the missing
+//! ones in one `BEGIN EXCLUSIVE` transaction, so concurrent openers of a new file serialise
+//! and the second finds nothing to do. Never edit, remove or reorder an entry of
+//! [`MIGRATIONS`]: add a new one at the end (and describe it in `docs/store.md`). Entries use
+//! literal table names because they are history; the `const`s below are for queries.
+
+use std::path::Path;
+
+use rusqlite::{Connection, TransactionBehavior};
+
+use crate::{Result, StoreError};
+
+/// Named parameter grids.
+pub(crate) const SWEEPS: &str = "sweeps";
+/// One row per distinct canonical scene, with its scheduling state.
+pub(crate) const JOBS: &str = "jobs";
+/// Which jobs belong to which sweeps (many-to-many).
+pub(crate) const SWEEP_JOBS: &str = "sweep_jobs";
+/// The latest engine state of an unfinished job.
+pub(crate) const CHECKPOINTS: &str = "checkpoints";
+/// Steady-state scalars with standard errors.
+pub(crate) const SCALARS: &str = "scalars";
+/// Statistic and standard error against run time.
+pub(crate) const SERIES: &str = "series";
+/// Histograms, profiles, correlation functions: JSON payloads.
+pub(crate) const CURVES: &str = "curves";
+
+/// `PRAGMA application_id` of a store: "SWEP" in ASCII.
+pub(crate) const APPLICATION_ID: i32 = 0x5357_4550;
+
+/// The schema version this code writes (`PRAGMA user_version`): the number of migrations.
+pub const SCHEMA_VERSION: u32 = MIGRATIONS.len() as u32;
+
+/// Append-only. Entry `i` takes a store from version `i` to `i + 1`.
+pub(crate) const MIGRATIONS: &[&str] = &[
+    // 1: the initial schema.
+    r#"
+PRAGMA application_id = 1398228304;
+
+-- A named parameter grid, as given to `sweep plan`. Planning a name again replaces its grid.
+CREATE TABLE sweeps (
+    id INTEGER PRIMARY KEY,
+    name TEXT NOT NULL UNIQUE CHECK (name <> ''),
+    grid TEXT NOT NULL CHECK (json_valid(grid)),  -- the grid file, JSON, opaque to the store
+    created_at REAL NOT NULL,                     -- unix seconds of the first plan
+    updated_at REAL NOT NULL                      -- unix seconds of the latest plan
+);
+
+-- One simulation: a canonical scene, identified by its hash, and where it is in its life cycle.
+CREATE TABLE jobs (
+    id INTEGER PRIMARY KEY,                   -- claim order
+    hash TEXT NOT NULL UNIQUE CHECK (hash <> ''),  -- identity of the canonical scene
+    scene TEXT NOT NULL CHECK (json_valid(scene)), -- the scene, JSON, opaque to the store
+    state TEXT NOT NULL DEFAULT 'pending'
+        CHECK (state IN ('pending', 'running', 'done', 'failed')),
+    attempts INTEGER NOT NULL DEFAULT 0 CHECK (attempts >= 0),  -- starts, see docs/store.md
+    released INTEGER NOT NULL DEFAULT 0 CHECK (released IN (0, 1)),  -- pending by release_job
+    last_error TEXT,                          -- why the latest attempt failed
+    worker TEXT,                              -- the worker holding it, or that last held it
+    heartbeat REAL,                           -- unix seconds of the worker's latest sign of life
+    created_at REAL NOT NULL,                 -- unix seconds when planned
+    started_at REAL,                          -- unix seconds of the latest claim
+    finished_at REAL,                         -- unix seconds when it became done or failed
+    progress REAL NOT NULL DEFAULT 0,         -- collisions per particle of the current state
+    wall_s REAL NOT NULL DEFAULT 0,           -- wall seconds spent on the current state
+    CHECK (state <> 'running' OR (worker IS NOT NULL AND heartbeat IS NOT NULL))
+);
+CREATE INDEX jobs_state_id ON jobs (state, id);
+
+-- Membership of jobs in sweeps: sweeps that share a scene share its job and its result.
+CREATE TABLE sweep_jobs (
+    sweep_id INTEGER NOT NULL REFERENCES sweeps (id) ON DELETE CASCADE,
+    job_id INTEGER NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+    PRIMARY KEY (sweep_id, job_id)
+) WITHOUT ROWID;
+CREATE INDEX sweep_jobs_job ON sweep_jobs (job_id);
+
+-- The latest engine state of an unfinished job; written with its partial statistics.
+CREATE TABLE checkpoints (
+    job_id INTEGER PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
+    blob BLOB NOT NULL,                       -- engine state, opaque bytes
+    format_version INTEGER NOT NULL,          -- the engine's version of the blob's format
+    checksum INTEGER NOT NULL,                -- FNV-1a 64 of blob, as a two's-complement i64
+    collisions_per_particle REAL NOT NULL,    -- progress of the saved state
+    wall_s REAL NOT NULL,                     -- wall seconds spent to reach it
+    worker TEXT NOT NULL,                     -- who saved it
+    saved_at REAL NOT NULL                    -- unix seconds
+);
+
+-- Steady-state averages with time-correlation-aware standard errors (partial until done).
+CREATE TABLE scalars (
+    job_id INTEGER NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+    name TEXT NOT NULL,                       -- observable name, e.g. 'lambda', 'kurtosis.Cx'
+    mean REAL,                                -- NULL stands for NaN
+    stderr REAL,                              -- NULL stands for NaN (too few blocks)
+    blocks INTEGER NOT NULL,                  -- blocks behind stderr
+    collisions_per_particle REAL NOT NULL,    -- run length behind the estimate
+    wall_s REAL NOT NULL,                     -- wall seconds behind the estimate
+    PRIMARY KEY (job_id, name)
+) WITHOUT ROWID;
+
+-- A statistic and its standard error against run time: the error-versus-cost curve.
+CREATE TABLE series (
+    job_id INTEGER NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+    name TEXT NOT NULL,
+    idx INTEGER NOT NULL CHECK (idx >= 0),    -- position in the series
+    collisions_per_particle REAL NOT NULL,
+    wall_s REAL NOT NULL,
+    mean REAL,                                -- NULL stands for NaN
+    stderr REAL,                              -- NULL stands for NaN
+    PRIMARY KEY (job_id, name, idx)
+) WITHOUT ROWID;
+
+-- Histograms, VDFs, profiles, g(r), correlations: one JSON document each, read whole.
+CREATE TABLE curves (
+    job_id INTEGER NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
+    name TEXT NOT NULL,
+    payload TEXT NOT NULL CHECK (json_valid(payload)),
+    PRIMARY KEY (job_id, name)
+);
+"#,
+];
+
+/// Refuses files that are not (yet) stores of a version this code knows, before anything is
+/// written to them. A fresh file (no header, or no schema at all) passes.
+pub(crate) fn check_identity(conn: &mut Connection, path: &Path) -> Result<()> {
+    // One read transaction: another process may be migrating the file right now, and the
+    // three values must come from one snapshot (all before or all after its commit).
+    let tx = conn.transaction()?;
+    let application_id: i32 = tx.pragma_query_value(None, "application_id", |r| r.get(0))?;
+    let user_version: i64 = tx.pragma_query_value(None, "user_version", |r| r.get(0))?;
+    let tables: i64 = tx.query_row("SELECT count(*) FROM sqlite_master", [], |r| r.get(0))?;
+    tx.commit()?;
+    let fresh = application_id == 0 && user_version == 0 && tables == 0;
+    if fresh || (application_id == APPLICATION_ID && user_version >= 0) {
+        check_version(user_version, path)
+    } else {
+        Err(StoreError::NotAStore {
+            path: path.to_path_buf(),
+            application_id,
+            user_version,
+            tables,
+        })
+    }
+}
+
+fn check_version(found: i64, path: &Path) -> Result<()> {
+    if found > i64::from(SCHEMA_VERSION) {
+        Err(StoreError::NewerSchema {
+            path: path.to_path_buf(),
+            found,
+            supported: i64::from(SCHEMA_VERSION),
+        })
+    } else {
+        Ok(())
+    }
+}
+
+/// Applies the entries of `migrations` that `conn` lacks, in one exclusive transaction.
+/// `foreign_keys` must already be on (the pragma is ignored inside a transaction).
+pub(crate) fn migrate(conn: &mut Connection, migrations: &[&str], path: &Path) -> Result<()> {
+    let tx = conn.transaction_with_behavior(TransactionBehavior::Exclusive)?;
+    let found: i64 = tx.pragma_query_value(None, "user_version", |r| r.get(0))?;
+    let known = migrations.len();
+    // Re-checked here: another process may have migrated since `check_identity`.
+    if found > known as i64 {
+        return Err(StoreError::NewerSchema {
+            path: path.to_path_buf(),
+            found,
+            supported: known as i64,
+        });
+    }
+    let applied = usize::try_from(found).map_err(|_| StoreError::Invalid {
+        what: "user_version",
+        reason: format!("{found} is negative"),
+    })?;
+    if applied < known {
+        for migration in &migrations[applied..] {
+            tx.execute_batch(migration)?;
+        }
+        tx.pragma_update(None, "user_version", known as i64)?;
+    }
+    tx.commit()?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn version(conn: &Connection) -> i64 {
+        conn.pragma_query_value(None, "user_version", |r| r.get(0))
+            .unwrap()
+    }
+
+    #[test]
+    fn migrate_twice() {
+        let mut conn = Connection::open_in_memory().unwrap();
+        conn.pragma_update(None, "foreign_keys", true).unwrap();
+        let path = Path::new(":memory:");
+        migrate(&mut conn, MIGRATIONS, path).unwrap();
+        assert_eq!(version(&conn), i64::from(SCHEMA_VERSION));
+        migrate(&mut conn, MIGRATIONS, path).unwrap();
+        assert_eq!(version(&conn), i64::from(SCHEMA_VERSION));
+        let app: i32 = conn
+            .pragma_query_value(None, "application_id", |r| r.get(0))
+            .unwrap();
+        assert_eq!(app, APPLICATION_ID);
+        check_identity(&mut conn, path).unwrap();
+    }
+
+    #[test]
+    fn every_table_const_names_a_table() {
+        let mut conn = Connection::open_in_memory().unwrap();
+        migrate(&mut conn, MIGRATIONS, Path::new(":memory:")).unwrap();
+        for table in [
+            SWEEPS,
+            JOBS,
+            SWEEP_JOBS,
+            CHECKPOINTS,
+            SCALARS,
+            SERIES,
+            CURVES,
+        ] {
+            let n: i64 = conn
+                .query_row(
+                    "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = ?1",
+                    [table],
+                    |r| r.get(0),
+                )
+                .unwrap();
+            assert_eq!(n, 1, "table {table}");
+        }
+    }
+
+    #[test]
+    fn newer_schema_is_refused_and_left_alone() {
+        let mut conn = Connection::open_in_memory().unwrap();
+        let path = Path::new(":memory:");
+        migrate(&mut conn, MIGRATIONS, path).unwrap();
+        let newer = i64::from(SCHEMA_VERSION) + 1;
+        conn.pragma_update(None, "user_version", newer).unwrap();
+        let err = migrate(&mut conn, MIGRATIONS, path).unwrap_err();
+        assert!(
+            matches!(err, StoreError::NewerSchema { found, supported, .. }
+                if found == newer && supported == i64::from(SCHEMA_VERSION)),
+            "{err:?}"
+        );
+        assert!(matches!(
+            check_identity(&mut conn, path),
+            Err(StoreError::NewerSchema { .. })
+        ));
+        assert_eq!(version(&conn), newer);
+    }
+
+    #[test]
+    fn a_later_migration_applies_on_top_of_an_older_store() {
+        let mut conn = Connection::open_in_memory().unwrap();
+        let path = Path::new(":memory:");
+        migrate(&mut conn, MIGRATIONS, path).unwrap();
+        let mut extended = MIGRATIONS.to_vec();
+        extended.push("CREATE TABLE later (x INTEGER);");
+        migrate(&mut conn, &extended, path).unwrap();
+        assert_eq!(version(&conn), extended.len() as i64);
+        conn.execute("INSERT INTO later (x) VALUES (1)", [])
+            .unwrap();
+    }
+
+    #[test]
+    fn a_failing_migration_leaves_the_version_unchanged() {
+        let mut conn = Connection::open_in_memory().unwrap();
+        let path = Path::new(":memory:");
+        migrate(&mut conn, MIGRATIONS, path).unwrap();
+        let mut broken = MIGRATIONS.to_vec();
+        broken.push("CREATE TABLE half (x INTEGER); CREATE TABLE jobs (y INTEGER);");
+        assert!(migrate(&mut conn, &broken, path).is_err());
+        assert_eq!(version(&conn), i64::from(SCHEMA_VERSION));
+        let half: i64 = conn
+            .query_row(
+                "SELECT count(*) FROM sqlite_master WHERE name = 'half'",
+                [],
+                |r| r.get(0),
+            )
+            .unwrap();
+        assert_eq!(half, 0, "the failed migration was rolled back whole");
+    }
+
+    #[test]
+    fn a_foreign_database_is_not_a_store() {
+        let mut conn = Connection::open_in_memory().unwrap();
+        conn.execute_batch("CREATE TABLE photos (id INTEGER PRIMARY KEY);")
+            .unwrap();
+        let err = check_identity(&mut conn, Path::new("photos.db")).unwrap_err();
+        assert!(
+            matches!(err, StoreError::NotAStore { tables: 1, .. }),
+            "{err:?}"
+        );
+        assert!(err.to_string().starts_with("photos.db: "), "{err}");
+    }
+}
