@@ -153,6 +153,11 @@ impl Cells {
         }
     }
 
+    /// Bytes held.
+    pub fn memory_bytes(&self) -> usize {
+        4 * (self.head.capacity() + self.next.capacity() + self.prev.capacity())
+    }
+
     /// Empties every cell.
     pub fn clear(&mut self) {
         self.head.fill(NONE);

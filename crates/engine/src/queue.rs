@@ -46,6 +46,11 @@ impl EventQueue {
         self.heap.is_empty()
     }
 
+    /// Bytes held.
+    pub fn memory_bytes(&self) -> usize {
+        self.heap.capacity() * std::mem::size_of::<(f64, u32)>() + self.pos.capacity() * 4
+    }
+
     /// Sets the key of sphere `i`.
     #[inline]
     pub fn update(&mut self, i: u32, t: f64) {

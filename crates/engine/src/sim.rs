@@ -669,4 +669,15 @@ impl Engine {
     pub fn clock(&self) -> f64 {
         self.now
     }
+
+    /// Bytes held by the engine state, event records, queue and cells (capacities).
+    pub fn memory_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.kin.capacity() * size_of::<Kin>()
+            + self.spin.capacity() * size_of::<V3>()
+            + self.t_last.capacity() * size_of::<f64>()
+            + self.ev.capacity() * size_of::<Predicted>()
+            + self.queue.memory_bytes()
+            + self.cells.memory_bytes()
+    }
 }

@@ -17,6 +17,29 @@ pub struct Cli {
 pub enum Command {
     /// Run one scene given by flags, without a store, and print its statistics as JSON.
     Sim(SimArgs),
+    /// Measure the engine's collisions per second on the benchmark scenes against N.
+    Bench(BenchArgs),
+}
+
+/// `sweep bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Scenes: reference (N, φ = 0.01, e = 0.9, β0 = 0, μ = 0.1, shear 1), elastic (φ = 0.01,
+    /// e = 1, smooth, no shear), dense (elastic at φ = 0.3), a comma-separated list, or all.
+    #[arg(long, default_value = "all")]
+    pub scene: String,
+    /// Particle counts, comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = [1000usize, 8000, 64000])]
+    pub n: Vec<usize>,
+    /// Collisions per particle run before timing starts.
+    #[arg(long, default_value_t = 50.0)]
+    pub warmup: f64,
+    /// Collisions per particle timed.
+    #[arg(long, default_value_t = 50.0)]
+    pub measure: f64,
+    /// Seed of the initial states.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
 }
 
 /// A scene from flags (`sweep sim`).

@@ -1,6 +1,7 @@
 //! `sweep`: plan, run and query parameter sweeps of sheared granular gases.
 
 mod args;
+mod bench;
 mod error;
 mod sim;
 
@@ -15,6 +16,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Sim(a) => sim::run(a),
+        Command::Bench(a) => bench::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
