@@ -16,6 +16,9 @@
 use crate::boundary::Boundary;
 use crate::vec3::V3;
 
+/// Most cells per side (coordinates are packed in 10 bits).
+pub const MAX_PER_SIDE: usize = 1023;
+
 /// No sphere / end of list.
 pub const NONE: u32 = u32::MAX;
 
@@ -38,6 +41,10 @@ pub enum Scan {
 /// The cell lists.
 #[derive(Clone, Debug)]
 pub struct Cells {
+    /// Linear offsets of the 27 neighbours of an interior cell.
+    full_offsets: [isize; 27],
+    /// Linear offsets of the 9 new neighbours after a move, by `[dim][dir > 0]`.
+    face_offsets: [[[isize; 9]; 2]; 3],
     m: usize,
     w: f64,
     l: f64,
@@ -49,7 +56,31 @@ pub struct Cells {
 impl Cells {
     /// An empty grid of `m³` cells over a box of edge `l`, for `n` spheres.
     pub fn new(m: usize, l: f64, n: usize) -> Self {
+        let mi = m as isize;
+        let lin = |d: [isize; 3]| (d[2] * mi + d[1]) * mi + d[0];
+        let mut full_offsets = [0; 27];
+        let mut face_offsets = [[[0; 9]; 2]; 3];
+        let mut counts = [[0usize; 2]; 3];
+        let mut k = 0;
+        for dz in -1..=1 {
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let d = [dx, dy, dz];
+                    full_offsets[k] = lin(d);
+                    k += 1;
+                    for dim in 0..3 {
+                        if d[dim] != 0 {
+                            let side = usize::from(d[dim] > 0);
+                            face_offsets[dim][side][counts[dim][side]] = lin(d);
+                            counts[dim][side] += 1;
+                        }
+                    }
+                }
+            }
+        }
         Cells {
+            full_offsets,
+            face_offsets,
             m,
             w: l / m as f64,
             l,
@@ -75,6 +106,19 @@ impl Cells {
     #[inline(always)]
     pub fn index(&self, c: [usize; 3]) -> u32 {
         ((c[2] * self.m + c[1]) * self.m + c[0]) as u32
+    }
+
+    /// Cell coordinates packed into 30 bits (10 per axis), as spheres carry them.
+    #[inline(always)]
+    pub fn pack(c: [usize; 3]) -> u32 {
+        (c[0] | (c[1] << 10) | (c[2] << 20)) as u32
+    }
+
+    /// Cell coordinates of a packed value.
+    #[inline(always)]
+    pub fn unpack(p: u32) -> [usize; 3] {
+        let p = p as usize;
+        [p & 1023, (p >> 10) & 1023, p >> 20]
     }
 
     /// Cell coordinates of a linear index.
@@ -165,11 +209,48 @@ impl Cells {
         self.prev.fill(NONE);
     }
 
+    /// For a cell away from every face of the box, the linear offsets of the cells of `scan`
+    /// around it (their images need no shift); `None` for cells at a face.
+    #[inline(always)]
+    pub fn interior_offsets(&self, c: [usize; 3], scan: Scan) -> Option<&[isize]> {
+        let inner = |x: usize| x >= 1 && x + 2 <= self.m;
+        if !(inner(c[0]) && inner(c[1]) && inner(c[2])) {
+            return None;
+        }
+        match scan {
+            Scan::Full => Some(&self.full_offsets),
+            Scan::Face { dim, dir } => Some(&self.face_offsets[dim][usize::from(dir > 0)]),
+            Scan::EpochColumn => None,
+        }
+    }
+
     /// Calls `f(cell, shift_r, shift_vx)` for the cells of `scan` around cell `c`: adding the
     /// shift to a sphere's position (and `shift_vx` to its `v_x`) gives the image next to `c`.
     /// `t` is the clock time of the shift.
     #[inline(always)]
     pub fn for_each_neighbour(
+        &self,
+        c: [usize; 3],
+        scan: Scan,
+        bnd: &Boundary,
+        t: f64,
+        mut f: impl FnMut(u32, V3, f64),
+    ) {
+        let m = self.m as isize;
+        // Fast path: a cell away from every face has plain neighbours at fixed offsets.
+        if let Some(offsets) = self.interior_offsets(c, scan) {
+            let base = self.index(c) as isize;
+            for &o in offsets {
+                f((base + o) as u32, [0.0; 3], 0.0);
+            }
+            return;
+        }
+        self.for_each_neighbour_general(c, scan, bnd, t, f);
+    }
+
+    /// [`Cells::for_each_neighbour`] without the fast path for interior cells.
+    #[inline(always)]
+    pub fn for_each_neighbour_general(
         &self,
         c: [usize; 3],
         scan: Scan,
@@ -193,9 +274,8 @@ impl Cells {
         };
         let mut delta = f64::NAN;
         for dy in dy_lo..=dy_hi {
-            let yy = cy + dy;
-            let qy = yy.div_euclid(m);
-            let ny = yy.rem_euclid(m) as usize;
+            let (ny, qy) = wrap(cy + dy, m);
+            let ny = ny as usize;
             // le = +1 across the top face, −1 across the bottom, 0 inside (or no shear).
             let le = if sheared { qy } else { 0 };
             if scan == Scan::EpochColumn && le != 1 {
@@ -221,17 +301,32 @@ impl Cells {
             };
             let sy = qy as f64 * l;
             for dz in dz_lo..=dz_hi {
-                let zz = cz + dz;
-                let nz = zz.rem_euclid(m) as usize;
-                let sz = zz.div_euclid(m) as f64 * l;
+                let (nz, qz) = wrap(cz + dz, m);
+                let sz = qz as f64 * l;
+                let row = (nz as usize * self.m + ny) * self.m;
                 for xx in x_lo..=x_hi {
-                    let nx = xx.rem_euclid(m) as usize;
-                    let sx = sx0 + xx.div_euclid(m) as f64 * l;
-                    f(self.index([nx, ny, nz]), [sx, sy, sz], svx);
+                    let (nx, qx) = wrap(xx, m);
+                    let sx = sx0 + qx as f64 * l;
+                    f((row + nx as usize) as u32, [sx, sy, sz], svx);
                 }
             }
         }
     }
+}
+
+/// `(c mod m, c div m)` for `−3m < c < 3m`, without a division.
+#[inline(always)]
+fn wrap(mut c: isize, m: isize) -> (isize, isize) {
+    let mut q = 0;
+    while c < 0 {
+        c += m;
+        q -= 1;
+    }
+    while c >= m {
+        c -= m;
+        q += 1;
+    }
+    (c, q)
 }
 
 #[cfg(test)]
@@ -272,14 +367,49 @@ mod tests {
     }
 
     #[test]
+    fn interior_offsets_match_the_general_scan() {
+        let cells = Cells::new(6, 12.0, 1);
+        let bnd = Boundary::new(12.0, 1.0, 6);
+        let scans = [
+            Scan::Full,
+            Scan::Face { dim: 0, dir: 1 },
+            Scan::Face { dim: 1, dir: -1 },
+            Scan::Face { dim: 2, dir: 1 },
+        ];
+        for scan in scans {
+            let c = [2, 3, 4];
+            let mut fast = visited(&cells, c, scan, &bnd);
+            let mut general = Vec::new();
+            cells.for_each_neighbour_general(c, scan, &bnd, 0.0, |cell, s, _| {
+                general.push((
+                    cell,
+                    [
+                        s[0].round() as i64,
+                        s[1].round() as i64,
+                        s[2].round() as i64,
+                    ],
+                ));
+            });
+            fast.sort();
+            general.sort();
+            assert_eq!(fast, general, "{scan:?}");
+        }
+    }
+
+    #[test]
     fn faces_are_the_new_cells_of_a_move() {
         let cells = Cells::new(6, 12.0, 1);
         let bnd = Boundary::new(12.0, 0.0, 6);
         for dim in 0..3 {
             for dir in [-1i8, 1] {
-                let from = [2usize, 2, 2];
+                let from = [2usize, 0, 5];
                 let mut to = from;
-                to[dim] = (to[dim] as isize + dir as isize) as usize;
+                let moved = to[dim] as isize + dir as isize;
+                if !(0..6).contains(&moved) {
+                    // Through a periodic face the sphere's own coordinates shift too.
+                    continue;
+                }
+                to[dim] = moved as usize;
                 let old = visited(&cells, from, Scan::Full, &bnd);
                 let new = visited(&cells, to, Scan::Full, &bnd);
                 let mut added: Vec<_> = new.into_iter().filter(|x| !old.contains(x)).collect();

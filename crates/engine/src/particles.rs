@@ -20,7 +20,7 @@ pub struct Kin {
     pub t: f64,
     /// Velocity.
     pub v: V3,
-    /// Index of the cell that holds the sphere.
+    /// Coordinates of the cell that holds the sphere, packed ([`crate::cells::Cells::pack`]).
     pub cell: u32,
     /// Incremented whenever the velocity changes: an event predicted with an older stamp of
     /// its partner is stale.

@@ -1,23 +1,245 @@
-//! The event queue: one entry per sphere (its earliest predicted event), ordered by time.
+//! The event queue: one entry per sphere (its earliest predicted event), ordered by
+//! `(time, sphere)`, so that the order of events is a function of the state alone.
 //!
-//! An indexed binary min-heap of `(time, sphere)` with the position of every sphere kept, so
-//! that a sphere's key can be raised or lowered in `O(log N)`. Ties are broken by the sphere
-//! index, so the order of events is a function of the state alone. [`ReferenceQueue`] is the
-//! slow, exact version (a linear scan) that the tests hold the heap against.
+//! [`EventQueue`] is an event calendar in the manner of Paul (J. Comput. Phys. 221, 615,
+//! 2007): time is cut into `nb` buckets of width `Δ` starting at `t0`; a sphere whose key falls
+//! in bucket `b = ⌊(t − t0)/Δ⌋` sits in that bucket's doubly linked list (O(1) to move), keys
+//! beyond the last bucket wait in an overflow list, and only the current bucket is ordered, in
+//! a small indexed binary heap. `Δ` is chosen at each rebuild so that a bucket holds about two
+//! events. Every placement uses the same `b(t)`, which is monotone in `t`, so the calendar pops
+//! exactly the order a global heap would. [`HeapQueue`] is such a global indexed binary heap,
+//! and [`ReferenceQueue`] the slow, exact version (a linear scan) that both are tested against.
 
-/// Indexed binary heap keyed by sphere.
-#[derive(Clone, Debug, Default)]
-pub struct EventQueue {
-    heap: Vec<(f64, u32)>,
-    pos: Vec<u32>,
-}
+const NONE: u32 = u32::MAX;
+/// Location tag: in the heap of the current bucket.
+const IN_HEAP: u32 = u32::MAX - 1;
+/// Location tag: in the overflow list.
+const IN_OVERFLOW: u32 = u32::MAX - 2;
 
 #[inline(always)]
 fn less(a: (f64, u32), b: (f64, u32)) -> bool {
     a.0 < b.0 || (a.0 == b.0 && a.1 < b.1)
 }
 
+/// Event calendar keyed by sphere.
+#[derive(Clone, Debug, Default)]
+pub struct EventQueue {
+    key: Vec<f64>,
+    /// Bucket index, [`IN_HEAP`] or [`IN_OVERFLOW`].
+    loc: Vec<u32>,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+    heads: Vec<u32>,
+    overflow: u32,
+    width: f64,
+    t0: f64,
+    cur: usize,
+    heap: HeapQueue,
+}
+
 impl EventQueue {
+    /// Builds the calendar from the key of every sphere `0..n`, at time `now`.
+    pub fn build(&mut self, keys: impl Iterator<Item = f64>, now: f64) {
+        self.key.clear();
+        self.key.extend(keys);
+        let n = self.key.len();
+        let (mut sum, mut count) = (0.0, 0usize);
+        for &k in &self.key {
+            if k.is_finite() {
+                sum += k - now;
+                count += 1;
+            }
+        }
+        let mean = if count > 0 { sum / count as f64 } else { 1.0 };
+        let nb = (2 * n).next_power_of_two().max(16);
+        // About two events per bucket: the n keys spread over ~mean time after now.
+        self.width = if mean > 0.0 {
+            2.0 * mean / n.max(1) as f64
+        } else {
+            1.0
+        };
+        self.t0 = now;
+        self.cur = 0;
+        self.heads.clear();
+        self.heads.resize(nb, NONE);
+        self.overflow = NONE;
+        self.loc.clear();
+        self.loc.resize(n, NONE);
+        self.next.clear();
+        self.next.resize(n, NONE);
+        self.prev.clear();
+        self.prev.resize(n, NONE);
+        self.heap.clear(n);
+        for i in 0..n as u32 {
+            self.place(i);
+        }
+    }
+
+    /// Bucket of time `t`, saturated at `nb` (overflow).
+    #[inline(always)]
+    fn bucket(&self, t: f64) -> usize {
+        let b = (t - self.t0) / self.width;
+        if b < self.heads.len() as f64 {
+            // b may be negative by rounding: `as` saturates it to 0 (the current bucket).
+            b as usize
+        } else {
+            self.heads.len()
+        }
+    }
+
+    /// Puts sphere i where its key belongs.
+    #[inline]
+    fn place(&mut self, i: u32) {
+        let t = self.key[i as usize];
+        let b = self.bucket(t);
+        if b <= self.cur {
+            self.loc[i as usize] = IN_HEAP;
+            self.heap.push(i, t);
+        } else if b < self.heads.len() {
+            self.loc[i as usize] = b as u32;
+            let h = self.heads[b];
+            self.link_front(i, h);
+            self.heads[b] = i;
+        } else {
+            self.loc[i as usize] = IN_OVERFLOW;
+            let h = self.overflow;
+            self.link_front(i, h);
+            self.overflow = i;
+        }
+    }
+
+    #[inline(always)]
+    fn link_front(&mut self, i: u32, head: u32) {
+        self.next[i as usize] = head;
+        self.prev[i as usize] = NONE;
+        if head != NONE {
+            self.prev[head as usize] = i;
+        }
+    }
+
+    /// Takes sphere i out of its bucket or overflow list.
+    #[inline]
+    fn unlink(&mut self, i: u32) {
+        let (p, nx) = (self.prev[i as usize], self.next[i as usize]);
+        if p == NONE {
+            match self.loc[i as usize] {
+                IN_OVERFLOW => self.overflow = nx,
+                b => self.heads[b as usize] = nx,
+            }
+        } else {
+            self.next[p as usize] = nx;
+        }
+        if nx != NONE {
+            self.prev[nx as usize] = p;
+        }
+    }
+
+    /// The earliest `(time, sphere)`; `(∞, _)` when no key is finite.
+    #[inline]
+    pub fn peek(&mut self) -> (f64, u32) {
+        while self.heap.is_empty() {
+            if !self.advance_bucket() {
+                return (f64::INFINITY, 0);
+            }
+        }
+        self.heap.peek()
+    }
+
+    /// Moves to the next non-empty bucket (opening a new window from the overflow list when
+    /// the buckets run out). False when nothing finite is left.
+    fn advance_bucket(&mut self) -> bool {
+        self.cur += 1;
+        if self.cur >= self.heads.len() {
+            // New window starting at the earliest overflow key.
+            let mut t_min = f64::INFINITY;
+            let mut p = self.overflow;
+            while p != NONE {
+                t_min = t_min.min(self.key[p as usize]);
+                p = self.next[p as usize];
+            }
+            if !t_min.is_finite() {
+                self.cur = self.heads.len() - 1;
+                return false;
+            }
+            self.t0 = t_min;
+            self.cur = 0;
+            let mut p = self.overflow;
+            self.overflow = NONE;
+            while p != NONE {
+                let nx = self.next[p as usize];
+                self.place(p);
+                p = nx;
+            }
+            return true;
+        }
+        let mut p = self.heads[self.cur];
+        self.heads[self.cur] = NONE;
+        while p != NONE {
+            let nx = self.next[p as usize];
+            self.loc[p as usize] = IN_HEAP;
+            self.heap.push(p, self.key[p as usize]);
+            p = nx;
+        }
+        true
+    }
+
+    /// Sets the key of sphere `i`.
+    #[inline]
+    pub fn update(&mut self, i: u32, t: f64) {
+        self.key[i as usize] = t;
+        if self.loc[i as usize] == IN_HEAP {
+            if self.bucket(t) <= self.cur {
+                self.heap.update(i, t);
+                return;
+            }
+            self.heap.remove(i);
+        } else {
+            self.unlink(i);
+        }
+        self.place(i);
+    }
+
+    /// The key of sphere `i`.
+    pub fn key(&self, i: u32) -> f64 {
+        self.key[i as usize]
+    }
+
+    /// Number of spheres queued.
+    pub fn len(&self) -> usize {
+        self.key.len()
+    }
+
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.key.is_empty()
+    }
+
+    /// Bytes held.
+    pub fn memory_bytes(&self) -> usize {
+        8 * self.key.capacity()
+            + 4 * (self.loc.capacity()
+                + self.next.capacity()
+                + self.prev.capacity()
+                + self.heads.capacity())
+            + self.heap.memory_bytes()
+    }
+}
+
+/// Indexed binary min-heap of `(time, sphere)`.
+#[derive(Clone, Debug, Default)]
+pub struct HeapQueue {
+    heap: Vec<(f64, u32)>,
+    pos: Vec<u32>,
+}
+
+impl HeapQueue {
+    /// Empties the heap, for spheres `0..n`.
+    pub fn clear(&mut self, n: usize) {
+        self.heap.clear();
+        self.pos.clear();
+        self.pos.resize(n, NONE);
+    }
+
     /// Builds the heap from the key of every sphere `0..n`.
     pub fn build(&mut self, keys: impl Iterator<Item = f64>) {
         self.heap.clear();
@@ -30,43 +252,61 @@ impl EventQueue {
         }
     }
 
+    /// True when empty.
+    #[inline(always)]
+    pub fn is_empty(&self) -> bool {
+        self.heap.is_empty()
+    }
+
     /// The earliest `(time, sphere)`.
     #[inline(always)]
     pub fn peek(&self) -> (f64, u32) {
         self.heap[0]
     }
 
-    /// Number of spheres queued.
-    pub fn len(&self) -> usize {
-        self.heap.len()
+    /// Adds sphere i (not in the heap) with key t.
+    #[inline]
+    pub fn push(&mut self, i: u32, t: f64) {
+        self.heap.push((t, i));
+        let k = self.heap.len() - 1;
+        self.pos[i as usize] = k as u32;
+        self.sift_up(k);
     }
 
-    /// True when empty.
-    pub fn is_empty(&self) -> bool {
-        self.heap.is_empty()
+    /// Removes sphere i (in the heap).
+    #[inline]
+    pub fn remove(&mut self, i: u32) {
+        let k = self.pos[i as usize] as usize;
+        self.pos[i as usize] = NONE;
+        let last = self.heap.pop().expect("sphere in the heap");
+        if k < self.heap.len() {
+            let old = self.heap[k];
+            self.heap[k] = last;
+            self.pos[last.1 as usize] = k as u32;
+            if less(last, old) {
+                self.sift_up(k);
+            } else {
+                self.sift_down(k);
+            }
+        }
     }
 
-    /// Bytes held.
-    pub fn memory_bytes(&self) -> usize {
-        self.heap.capacity() * std::mem::size_of::<(f64, u32)>() + self.pos.capacity() * 4
-    }
-
-    /// Sets the key of sphere `i`.
+    /// Sets the key of sphere `i` (in the heap).
     #[inline]
     pub fn update(&mut self, i: u32, t: f64) {
         let k = self.pos[i as usize] as usize;
-        let old = self.heap[k].0;
+        let old = self.heap[k];
         self.heap[k].0 = t;
-        if t < old {
+        if less((t, i), old) {
             self.sift_up(k);
         } else {
             self.sift_down(k);
         }
     }
 
-    /// The key of sphere `i`.
-    pub fn key(&self, i: u32) -> f64 {
-        self.heap[self.pos[i as usize] as usize].0
+    /// Bytes held.
+    pub fn memory_bytes(&self) -> usize {
+        self.heap.capacity() * std::mem::size_of::<(f64, u32)>() + self.pos.capacity() * 4
     }
 
     #[inline]
@@ -128,7 +368,7 @@ impl ReferenceQueue {
 
     /// The earliest `(time, sphere)`, ties to the lower index.
     pub fn peek(&self) -> (f64, u32) {
-        let mut best = (f64::INFINITY, u32::MAX);
+        let mut best = (f64::INFINITY, 0);
         for (i, &t) in self.keys.iter().enumerate() {
             if less((t, i as u32), best) {
                 best = (t, i as u32);
@@ -148,30 +388,51 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
+    /// Drives the calendar, the heap and the reference with the access pattern of the event
+    /// loop (pop the earliest, give it a later key; sometimes move any key, with ties and
+    /// infinities) and requires the same earliest event at every step.
     #[test]
-    fn heap_agrees_with_the_reference_queue() {
+    fn calendar_and_heap_agree_with_the_reference_queue() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
-        let n = 257;
-        let keys: Vec<f64> = (0..n).map(|_| rng.gen_range(0.0..10.0)).collect();
-        let mut heap = EventQueue::default();
-        let mut reference = ReferenceQueue::default();
-        heap.build(keys.iter().copied());
-        reference.build(keys.iter().copied());
-        for step in 0..20_000 {
-            assert_eq!(heap.peek(), reference.peek(), "step {step}");
-            let (t, i) = heap.peek();
-            // Mostly push the top later, sometimes move an arbitrary key, with ties.
-            let (j, nt) = if step % 3 == 0 {
-                (
-                    rng.gen_range(0..n) as u32,
-                    (t + rng.gen_range(0.0..5.0) * 4.0).floor() / 4.0,
-                )
-            } else {
-                (i, t + rng.gen_range(0.0..5.0))
-            };
-            heap.update(j, nt);
-            reference.update(j, nt);
-            assert_eq!(heap.key(j), nt);
+        for n in [1usize, 2, 7, 257, 2000] {
+            let keys: Vec<f64> = (0..n)
+                .map(|i| {
+                    if i % 50 == 49 {
+                        f64::INFINITY
+                    } else {
+                        rng.gen_range(0.0..10.0)
+                    }
+                })
+                .collect();
+            let mut cal = EventQueue::default();
+            let mut heap = HeapQueue::default();
+            let mut reference = ReferenceQueue::default();
+            cal.build(keys.iter().copied(), 0.0);
+            heap.build(keys.iter().copied());
+            reference.build(keys.iter().copied());
+            let mut now = 0.0;
+            for step in 0..20_000 {
+                let r = reference.peek();
+                assert_eq!(cal.peek(), r, "n {n} step {step}");
+                if r.0.is_finite() {
+                    assert_eq!(heap.peek(), r, "n {n} step {step}");
+                    now = r.0;
+                }
+                let (j, nt) = match step % 7 {
+                    // Any sphere, a time on a coarse grid (ties), sometimes far away.
+                    0 => (
+                        rng.gen_range(0..n) as u32,
+                        now + (rng.gen_range(0.0..5.0) * 4.0f64).floor() / 4.0,
+                    ),
+                    1 => (rng.gen_range(0..n) as u32, now + rng.gen_range(0.0..500.0)),
+                    2 => (r.1, f64::INFINITY),
+                    _ => (r.1, now + rng.gen_range(0.0..3.0)),
+                };
+                cal.update(j, nt);
+                heap.update(j, nt);
+                reference.update(j, nt);
+                assert_eq!(cal.key(j), nt);
+            }
         }
     }
 }

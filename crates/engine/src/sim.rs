@@ -73,6 +73,9 @@ pub enum Status {
     Paused,
     /// The run reached its number of collisions.
     Finished,
+    /// The collision count given to [`Engine::advance_to`] was reached (not a
+    /// synchronisation point: no snapshot here).
+    Limit,
 }
 
 /// The simulation of one scene.
@@ -175,7 +178,7 @@ impl Engine {
     pub(crate) fn empty(scene: Scene, rng: Xoshiro256PlusPlus) -> Engine {
         let l = scene.box_length();
         let w = scene.cell_size.unwrap_or_else(|| auto_cell_size(scene.phi));
-        let m = ((l / w).floor() as usize).max(1);
+        let m = ((l / w).floor() as usize).clamp(1, crate::cells::MAX_PER_SIDE);
         let n = scene.n;
         let rule = CollisionRule::new(scene.e, scene.beta0, scene.mu, scene.inertia);
         let half_n = n as f64 / 2.0;
@@ -249,8 +252,17 @@ impl Engine {
 
     /// Runs events until the next synchronisation point or the end of the run.
     pub fn advance(&mut self) -> Result<Status, EngineError> {
+        self.advance_to(u64::MAX)
+    }
+
+    /// Like [`Engine::advance`], but also stops once `limit` collisions are done. Stopping
+    /// there changes nothing in the state: the run goes on exactly as if it had not stopped.
+    pub fn advance_to(&mut self, limit: u64) -> Result<Status, EngineError> {
         if self.finished() {
             return Ok(Status::Finished);
+        }
+        if self.counters.collisions >= limit {
+            return Ok(Status::Limit);
         }
         let same_time_limit = 1_000_000 + 100 * self.scene.n as u64;
         loop {
@@ -301,6 +313,9 @@ impl Engine {
                 if self.counters.collisions >= self.next_sync {
                     self.sync();
                     return Ok(Status::Paused);
+                }
+                if self.counters.collisions >= limit {
+                    return Ok(Status::Limit);
                 }
             } else {
                 self.cross(i, e.cross_dim as usize, e.cross_dir);
@@ -365,42 +380,62 @@ impl Engine {
         let now = self.now;
         let ki = self.kin[i as usize];
         let ri = ki.pos_at(now);
-        let c = self.cells.coords(ki.cell);
-        let kin = &self.kin;
-        let cells = &self.cells;
-        cells.for_each_neighbour(c, scan, &self.bnd, now, |cell, shift, svx| {
-            let mut p = cells.head(cell);
-            while p != NONE {
-                if p != i {
-                    let kp = &kin[p as usize];
-                    let rp = kp.pos_at(now);
-                    let dr = [
-                        rp[0] + shift[0] - ri[0],
-                        rp[1] + shift[1] - ri[1],
-                        rp[2] + shift[2] - ri[2],
-                    ];
-                    let dv = [
-                        kp.v[0] + svx - ki.v[0],
-                        kp.v[1] - ki.v[1],
-                        kp.v[2] - ki.v[2],
-                    ];
-                    if let Some(tau) = pair_time(dr, dv) {
-                        let t = now + tau;
-                        if t < best.0 {
-                            *best = (t, p, kp.stamp);
-                        }
+        let c = Cells::unpack(ki.cell);
+        if let Some(offsets) = self.cells.interior_offsets(c, scan) {
+            let base = self.cells.index(c) as isize;
+            for &o in offsets {
+                self.scan_cell(i, ri, ki.v, (base + o) as u32, [0.0; 3], 0.0, best);
+            }
+        } else {
+            self.cells
+                .for_each_neighbour(c, scan, &self.bnd, now, |cell, shift, svx| {
+                    self.scan_cell(i, ri, ki.v, cell, shift, svx, best);
+                });
+        }
+    }
+
+    /// Earliest collision of sphere i (at `ri` now, velocity `vi`) with the spheres of one
+    /// cell, seen through the image `shift` (and `svx` added to their `v_x`).
+    #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
+    #[inline(always)]
+    fn scan_cell(
+        &self,
+        i: u32,
+        ri: V3,
+        vi: V3,
+        cell: u32,
+        shift: V3,
+        svx: f64,
+        best: &mut (f64, u32, u32),
+    ) {
+        let now = self.now;
+        let mut p = self.cells.head(cell);
+        while p != NONE {
+            if p != i {
+                let kp = &self.kin[p as usize];
+                let rp = kp.pos_at(now);
+                let dr = [
+                    rp[0] + shift[0] - ri[0],
+                    rp[1] + shift[1] - ri[1],
+                    rp[2] + shift[2] - ri[2],
+                ];
+                let dv = [kp.v[0] + svx - vi[0], kp.v[1] - vi[1], kp.v[2] - vi[2]];
+                if let Some(tau) = pair_time(dr, dv) {
+                    let t = now + tau;
+                    if t < best.0 {
+                        *best = (t, p, kp.stamp);
                     }
                 }
-                p = cells.next(p);
             }
-        });
+            p = self.cells.next(p);
+        }
     }
 
     /// Next cell crossing of sphere i: time, axis, direction.
     #[inline(always)]
     fn crossing(&self, i: u32) -> (f64, u8, i8) {
         let k = self.kin[i as usize];
-        let c = self.cells.coords(k.cell);
+        let c = Cells::unpack(k.cell);
         let mut best = (f64::INFINITY, 0u8, 0i8);
         for (a, &ca) in c.iter().enumerate() {
             let (lo, hi) = self.cells.bounds(ca);
@@ -441,7 +476,7 @@ impl Engine {
         let iu = i as usize;
         self.kin[iu].advance(now);
         let old = self.kin[iu].cell;
-        let mut c = self.cells.coords(old);
+        let mut c = Cells::unpack(old);
         let m = self.cells.m() as isize;
         let nc = c[dim] as isize + dir as isize;
         let mut full = false;
@@ -460,10 +495,10 @@ impl Engine {
         } else {
             c[dim] = nc as usize;
         }
-        let new = self.cells.index(c);
-        self.cells.remove(i, old);
-        self.cells.insert(i, new);
-        self.kin[iu].cell = new;
+        let old_idx = self.cells.index(Cells::unpack(old));
+        self.cells.remove(i, old_idx);
+        self.cells.insert(i, self.cells.index(c));
+        self.kin[iu].cell = Cells::pack(c);
         self.counters.cell_crossings += 1;
         if full {
             self.repredict(i);
@@ -619,13 +654,14 @@ impl Engine {
         for i in 0..self.kin.len() {
             let c = self.cells.cell_of(self.kin[i].r);
             let idx = self.cells.index(c);
-            self.kin[i].cell = idx;
+            self.kin[i].cell = Cells::pack(c);
             self.cells.insert(i as u32, idx);
         }
         for i in 0..self.kin.len() {
             self.ev[i] = self.predict_full(i as u32);
         }
-        self.queue.build(self.ev.iter().map(Predicted::key));
+        self.queue
+            .build(self.ev.iter().map(Predicted::key), self.now);
         self.next_epoch = self.bnd.next_epoch_time();
         self.same_time = 0;
     }
