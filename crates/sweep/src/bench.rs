@@ -65,11 +65,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             s.validate().map_err(UsageError::scene)?;
             let mut e = Engine::new(&s).map_err(UsageError::scene)?;
             let warm = (a.warmup * n as f64 / 2.0) as u64;
-            while e.collisions() < warm {
-                if e.advance()? == Status::Finished {
-                    break;
-                }
-            }
+            while e.advance_to(warm)? == Status::Paused {}
             let c0 = e.counters().clone();
             let start = Instant::now();
             e.run()?;
