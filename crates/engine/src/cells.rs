@@ -236,7 +236,6 @@ impl Cells {
         t: f64,
         mut f: impl FnMut(u32, V3, f64),
     ) {
-        let m = self.m as isize;
         // Fast path: a cell away from every face has plain neighbours at fixed offsets.
         if let Some(offsets) = self.interior_offsets(c, scan) {
             let base = self.index(c) as isize;

@@ -27,6 +27,7 @@ pub struct Counters {
     pub sliding: u64,
     /// Kinetic energy dissipated by collisions.
     pub dissipated: f64,
-    /// Sum over collisions of `r_ij · J` (collisional virial).
-    pub impulse_virial: f64,
+    /// Sum over collisions of `r_ij,a J_b` (row-major; `r_ij` from i to j, `J` the impulse on
+    /// i): the collisional part of the pressure tensor. Summed only when pressure is measured.
+    pub virial: [f64; 9],
 }

@@ -32,6 +32,7 @@ pub mod particles;
 pub mod predict;
 pub mod queue;
 pub mod report;
+mod sampling;
 pub mod sim;
 pub mod snapshot;
 pub mod stats;

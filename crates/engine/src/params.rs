@@ -4,6 +4,8 @@
 //! not zero. A [`Scene`] is plain data; [`Scene::validate`] checks every range and names the
 //! offending field, so that an engine is only ever built from a valid scene.
 
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use crate::error::SceneError;
@@ -52,6 +54,51 @@ pub struct Scene {
     /// ([`Observable::DEFAULT`]).
     #[serde(default)]
     pub observables: Vec<Observable>,
+    /// Target standard errors by observable name: the run ends at the first synchronisation
+    /// point (every 100 collisions per particle) where all are reached, `collisions` being the
+    /// cap. Empty: run to `collisions`.
+    #[serde(default)]
+    pub targets: BTreeMap<String, f64>,
+    /// Peculiar velocities of the velocity distributions: about the imposed profile (default)
+    /// or about the cell-wise means of Eq. 17 over `stat_cells³` cells.
+    #[serde(default)]
+    pub vdf_reference: VdfReference,
+    /// Statistics cells per side, for the cell PDFs of Fig. 2 and the Eq. 17 means. Default 8.
+    #[serde(default = "default_stat_cells")]
+    pub stat_cells: usize,
+    /// Bins of the y-profiles of Fig. 3. Default 15.
+    #[serde(default = "default_profile_bins")]
+    pub profile_bins: usize,
+    /// Largest distance of g(r) and the velocity correlations, in d (at most L/2). Default 5.
+    #[serde(default = "default_gr_rmax")]
+    pub gr_rmax: f64,
+    /// Shell width of g(r), in d. Default 0.05.
+    #[serde(default = "default_gr_dr")]
+    pub gr_dr: f64,
+}
+
+/// The reference velocity of the peculiar velocities in the velocity distributions.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VdfReference {
+    /// `C = v − γ(y − L/2) e_x`, `Ω = ω − ⟨ω⟩`.
+    #[default]
+    Profile,
+    /// `C = v − ⟨v⟩_k`, `Ω = ω − ⟨ω⟩_k` with the means of the sphere's cell k (Eq. 17).
+    Cells,
+}
+
+fn default_stat_cells() -> usize {
+    8
+}
+fn default_profile_bins() -> usize {
+    15
+}
+fn default_gr_rmax() -> f64 {
+    5.0
+}
+fn default_gr_dr() -> f64 {
+    0.05
 }
 
 fn default_shear() -> f64 {
@@ -84,6 +131,12 @@ impl Scene {
             tc: default_tc(),
             cell_size: None,
             observables: Vec::new(),
+            targets: BTreeMap::new(),
+            vdf_reference: VdfReference::Profile,
+            stat_cells: default_stat_cells(),
+            profile_bins: default_profile_bins(),
+            gr_rmax: default_gr_rmax(),
+            gr_dr: default_gr_dr(),
         }
     }
 
@@ -135,6 +188,40 @@ impl Scene {
                 return Err(bad("cell_size", w, "a number ≥ 1 (the diameter)"));
             }
         }
+        if !(1..=64).contains(&self.stat_cells) {
+            return Err(bad(
+                "stat_cells",
+                self.stat_cells as f64,
+                "an integer in [1, 64]",
+            ));
+        }
+        if !(1..=1000).contains(&self.profile_bins) {
+            return Err(bad(
+                "profile_bins",
+                self.profile_bins as f64,
+                "an integer in [1, 1000]",
+            ));
+        }
+        if !(self.gr_rmax.is_finite() && self.gr_rmax > 1.0) {
+            return Err(bad("gr_rmax", self.gr_rmax, "a number > 1"));
+        }
+        if !(self.gr_dr.is_finite() && self.gr_dr > 0.0 && self.gr_dr < self.gr_rmax) {
+            return Err(bad("gr_dr", self.gr_dr, "a number in (0, gr_rmax)"));
+        }
+        for (name, &target) in &self.targets {
+            let o = Observable::from_name(name)
+                .map_err(|_| SceneError::UnknownObservable(name.clone()))?;
+            if o.is_curve() {
+                return Err(SceneError::OutOfRange {
+                    field: "targets",
+                    value: name.clone(),
+                    expected: "the name of a scalar observable",
+                });
+            }
+            if !(target.is_finite() && target > 0.0) {
+                return Err(bad("targets", target, "a standard error > 0"));
+            }
+        }
         let l = self.box_length();
         if l < 2.0 {
             return Err(SceneError::BoxTooSmall { length: l });
@@ -170,11 +257,18 @@ impl Scene {
 
     /// The observables this scene measures (the default set when none were named).
     pub fn observable_set(&self) -> crate::observables::ObservableSet {
-        if self.observables.is_empty() {
-            crate::observables::ObservableSet::from_slice(Observable::DEFAULT)
+        let mut list = if self.observables.is_empty() {
+            Observable::DEFAULT.to_vec()
         } else {
-            crate::observables::ObservableSet::from_slice(&self.observables)
-        }
+            self.observables.clone()
+        };
+        // A target needs its observable measured.
+        list.extend(
+            self.targets
+                .keys()
+                .filter_map(|k| Observable::from_name(k).ok()),
+        );
+        crate::observables::ObservableSet::from_slice(&list)
     }
 }
 

@@ -3,7 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::counters::Counters;
-use crate::observables::{self, prim, Observable};
+use crate::observables::{self, Curves, Observable};
 use crate::sim::Engine;
 use crate::stats::Estimate;
 use crate::vec3::{norm2, sub};
@@ -32,8 +32,12 @@ pub struct Report {
     pub drift_z: Option<f64>,
     /// Every event counter.
     pub counters: Counters,
-    /// One estimate per requested observable, in output order.
+    /// One estimate per requested scalar observable, in output order.
     pub stats: Vec<(String, Estimate)>,
+    /// The requested curves, by name.
+    pub curves: Curves,
+    /// Whether the run ended early because every target standard error was reached.
+    pub stopped_by_target: bool,
     /// Relative change of the kinetic energy (translational in the flow frame + rotational)
     /// from the start: zero up to rounding for a conservative scene without shear.
     pub energy_drift: f64,
@@ -44,21 +48,18 @@ pub struct Report {
 impl Engine {
     /// The statistics of the run so far.
     pub fn report(&self) -> Report {
-        let n = self.scene.n;
         let stats = self
             .obs
             .iter()
-            .map(|o| {
-                (
-                    o.name().to_string(),
-                    observables::estimate(o, &self.blocks, n),
-                )
-            })
+            .filter(|o| !o.is_curve())
+            .map(|o| (o.name(), self.estimate(o)))
             .collect();
+        let curves = observables::curves(&self.lay, &self.blocks, &self.scene, &self.evolution);
         let rough = self.scene.is_rough();
-        let dz_t = self.blocks.drift(|m| m[prim::T]);
+        let (t, th) = (self.lay.t, self.lay.theta);
+        let dz_t = self.blocks.drift(|m| m[t]);
         let dz_th = if rough {
-            self.blocks.drift(|m| m[prim::THETA])
+            self.blocks.drift(|m| m[th])
         } else {
             None
         };
@@ -94,6 +95,8 @@ impl Engine {
             drift_z,
             counters: self.counters.clone(),
             stats,
+            curves,
+            stopped_by_target: self.stopped_by_target,
             energy_drift: (e - self.e0) / self.e0,
             momentum_drift: norm2(sub(p, self.p0)).sqrt() / speed_sum,
         }
@@ -102,6 +105,6 @@ impl Engine {
     /// The estimate of one observable so far (NaN when it is not measured or no batch is
     /// complete).
     pub fn estimate(&self, o: Observable) -> Estimate {
-        observables::estimate(o, &self.blocks, self.scene.n)
+        observables::scalar(o, &self.lay, &self.blocks, &self.scene)
     }
 }

@@ -24,14 +24,14 @@ use crate::collision::CollisionRule;
 use crate::counters::Counters;
 use crate::error::{EngineError, SceneError};
 use crate::init;
-use crate::observables::{prim, ObservableSet, Sample};
+use crate::observables::{Layout, ObservableSet};
 use crate::params::Scene;
 use crate::particles::Kin;
 use crate::predict::{exit_time, pair_time};
 use crate::queue::EventQueue;
 use crate::snapshot::Snapshot;
 use crate::stats::Blocks;
-use crate::vec3::{add, dot, norm2, scale, sub, V3};
+use crate::vec3::{add, norm2, scale, sub, V3};
 
 /// Collisions per particle between synchronisations (clock rebase, rebuild, snapshot point).
 pub const SYNC_CPP: u64 = 100;
@@ -100,8 +100,13 @@ pub struct Engine {
     pub(crate) next_sample: f64,
     pub(crate) dt_sample: f64,
     pub(crate) last_sample_t: f64,
-    pub(crate) last_sample_coll: u64,
-    pub(crate) blocks: Blocks<{ prim::N }>,
+    pub(crate) last_counters: Counters,
+    pub(crate) lay: Layout,
+    pub(crate) blocks: Blocks,
+    pub(crate) evolution: Vec<[f64; 5]>,
+    pub(crate) evo_stride: u64,
+    pub(crate) evo_count: u64,
+    pub(crate) stopped_by_target: bool,
     pub(crate) next_sync: u64,
     pub(crate) last_sync: (f64, u64),
     pub(crate) target: u64,
@@ -182,8 +187,10 @@ impl Engine {
         let n = scene.n;
         let rule = CollisionRule::new(scene.e, scene.beta0, scene.mu, scene.inertia);
         let half_n = n as f64 / 2.0;
+        let obs = scene.observable_set();
+        let lay = Layout::new(&obs, &scene);
         Engine {
-            obs: scene.observable_set(),
+            obs,
             tc_rule: rule.elastic_smooth(),
             conservative: scene.is_conservative(),
             rule,
@@ -200,8 +207,13 @@ impl Engine {
             next_sample: 0.0,
             dt_sample: 0.0,
             last_sample_t: 0.0,
-            last_sample_coll: 0,
-            blocks: Blocks::default(),
+            last_counters: Counters::default(),
+            blocks: Blocks::new(lay.dim),
+            lay,
+            evolution: Vec::new(),
+            evo_stride: 1,
+            evo_count: 0,
+            stopped_by_target: false,
             next_sync: SYNC_CPP * (n as u64 / 2).max(1),
             last_sync: (0.0, 0),
             target: (scene.collisions * half_n).round().max(1.0) as u64,
@@ -312,6 +324,11 @@ impl Engine {
                 }
                 if self.counters.collisions >= self.next_sync {
                     self.sync();
+                    if self.targets_reached() {
+                        self.stopped_by_target = true;
+                        self.target = self.counters.collisions;
+                        return Ok(Status::Finished);
+                    }
                     return Ok(Status::Paused);
                 }
                 if self.counters.collisions >= limit {
@@ -368,7 +385,13 @@ impl Engine {
         c.tc_collisions += u64::from(tc_fired);
         c.sliding += u64::from(out.sliding);
         c.dissipated += out.energy_loss;
-        c.impulse_virial += dot(dr, jv);
+        if self.lay.pressure.is_some() {
+            for (a, ra) in dr.iter().enumerate() {
+                for (b, jb) in jv.iter().enumerate() {
+                    c.virial[3 * a + b] += ra * jb;
+                }
+            }
+        }
         self.repredict(i);
         self.repredict(j);
         Ok(())
@@ -538,74 +561,6 @@ impl Engine {
         }
     }
 
-    /// Records one sample of the instantaneous observables (after the transient only).
-    fn take_sample(&mut self) {
-        let coll = self.counters.collisions;
-        if coll >= self.discard {
-            let mut s = self.sample();
-            s[prim::DT] = self.now - self.last_sample_t;
-            s[prim::DCOLL] = (coll - self.last_sample_coll) as f64;
-            self.blocks.push(&s);
-            self.counters.samples += 1;
-        }
-        self.last_sample_t = self.now;
-        self.last_sample_coll = coll;
-        self.next_sample = self.now + self.dt_sample;
-    }
-
-    /// The instantaneous primitive averages of the observables asked for.
-    pub(crate) fn sample(&self) -> Sample {
-        let mut s = [0.0; prim::N];
-        let n = self.scene.n as f64;
-        let need_c = self.obs.needs_c();
-        let need_w = self.obs.needs_omega();
-        let mut wbar = [0.0; 3];
-        if need_w {
-            for w in &self.spin {
-                wbar = add(wbar, *w);
-            }
-            wbar = scale(1.0 / n, wbar);
-        }
-        let (mut c2, mut w2, mut lam) = (0.0, 0.0, 0.0);
-        let (mut cx, mut oz) = ([0.0; 4], [0.0; 4]);
-        for (k, w) in self.kin.iter().zip(&self.spin) {
-            let c = if need_c { self.peculiar(k) } else { [0.0; 3] };
-            let om = sub(*w, wbar);
-            let cc = norm2(c);
-            let ww = norm2(om);
-            c2 += cc;
-            w2 += ww;
-            if need_c && need_w && cc > 0.0 && ww > 0.0 {
-                let d = dot(c, om);
-                lam += d * d / (cc * ww);
-            }
-            let (x, z) = (c[0], om[2]);
-            cx[0] += x;
-            cx[1] += x * x;
-            cx[2] += x * x * x;
-            cx[3] += x * x * x * x;
-            oz[0] += z;
-            oz[1] += z * z;
-            oz[2] += z * z * z;
-            oz[3] += z * z * z * z;
-        }
-        s[prim::T] = c2 / (3.0 * n);
-        s[prim::THETA] = self.scene.inertia / 12.0 * w2 / n;
-        s[prim::LAMBDA] = lam / n;
-        for a in 0..4 {
-            s[prim::CX + a] = cx[a] / n;
-            s[prim::OZ + a] = oz[a] / n;
-        }
-        s
-    }
-
-    /// Peculiar velocity `C = v − u_x(y) e_x` of a sphere now.
-    #[inline]
-    pub(crate) fn peculiar(&self, k: &Kin) -> V3 {
-        let y = k.r[1] + k.v[1] * (self.now - k.t);
-        [k.v[0] - self.bnd.profile(y), k.v[1], k.v[2]]
-    }
-
     /// Kinetic energy in the frame of the imposed flow (translational + rotational) and the
     /// total peculiar momentum.
     pub(crate) fn energy_momentum(&self) -> (f64, V3) {
@@ -618,6 +573,24 @@ impl Engine {
             p = add(p, c);
         }
         (e, p)
+    }
+
+    /// Whether every target standard error of the scene is reached (never without targets,
+    /// and only with at least 16 batches so that the errors themselves are sound).
+    fn targets_reached(&self) -> bool {
+        if self.scene.targets.is_empty() || self.blocks.len() < 16 {
+            return false;
+        }
+        self.scene.targets.iter().all(|(name, &target)| {
+            crate::observables::Observable::from_name(name)
+                .map(|o| self.estimate(o).stderr <= target)
+                .unwrap_or(false)
+        })
+    }
+
+    /// True when the run ended early because its target errors were reached.
+    pub fn stopped_by_target(&self) -> bool {
+        self.stopped_by_target
     }
 
     /// Brings every sphere to now, rebases the clock to zero and rebuilds cells and queue.

@@ -11,7 +11,6 @@ use serde::{Deserialize, Serialize};
 use crate::boundary::Boundary;
 use crate::counters::Counters;
 use crate::error::EngineError;
-use crate::observables::prim;
 use crate::params::Scene;
 use crate::particles::Kin;
 use crate::sim::Engine;
@@ -19,7 +18,7 @@ use crate::stats::Blocks;
 use crate::vec3::V3;
 
 /// Version of the snapshot layout; a checkpoint of another version is not restored.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// The state of an engine at a synchronisation point.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -34,8 +33,11 @@ pub struct Snapshot {
     next_sample: f64,
     dt_sample: f64,
     last_sample_t: f64,
-    last_sample_coll: u64,
-    blocks: Blocks<{ prim::N }>,
+    last_counters: Counters,
+    blocks: Blocks,
+    evolution: Vec<[f64; 5]>,
+    evo_stride: u64,
+    evo_count: u64,
     next_sync: u64,
     last_sync: (f64, u64),
     e0: f64,
@@ -56,8 +58,11 @@ impl Snapshot {
             next_sample: e.next_sample,
             dt_sample: e.dt_sample,
             last_sample_t: e.last_sample_t,
-            last_sample_coll: e.last_sample_coll,
+            last_counters: e.last_counters.clone(),
             blocks: e.blocks.clone(),
+            evolution: e.evolution.clone(),
+            evo_stride: e.evo_stride,
+            evo_count: e.evo_count,
             next_sync: e.next_sync,
             last_sync: e.last_sync,
             e0: e.e0,
@@ -117,8 +122,16 @@ impl Engine {
         e.next_sample = s.next_sample;
         e.dt_sample = s.dt_sample;
         e.last_sample_t = s.last_sample_t;
-        e.last_sample_coll = s.last_sample_coll;
+        e.last_counters = s.last_counters;
+        if s.blocks.dim() != e.lay.dim {
+            return Err(EngineError::BadSnapshot(
+                "statistics of another layout".into(),
+            ));
+        }
         e.blocks = s.blocks;
+        e.evolution = s.evolution;
+        e.evo_stride = s.evo_stride;
+        e.evo_count = s.evo_count;
         e.next_sync = s.next_sync;
         e.last_sync = s.last_sync;
         e.e0 = s.e0;

@@ -1,6 +1,6 @@
 //! Batch means with a jackknife: standard errors that account for time correlation.
 //!
-//! Samples (vectors of `K` primitive averages taken at equal time intervals) are summed into
+//! Samples (vectors of `dim` primitive averages taken at equal time intervals) are summed into
 //! consecutive batches. The batch length doubles whenever [`MAX_BATCHES`] are full (pairs are
 //! merged), so memory is constant and there are always between `MAX_BATCHES/2` and
 //! `MAX_BATCHES` batches of equal length, each long against the correlation time once the run
@@ -17,7 +17,10 @@
 use serde::{Deserialize, Serialize};
 
 /// Most batches kept; when full they are merged pairwise.
-pub const MAX_BATCHES: usize = 64;
+pub const MAX_BATCHES: usize = 128;
+
+/// Fewest batches of a blocking level that the error may be taken from.
+pub const MIN_BATCHES: usize = 8;
 
 /// A mean with its standard error and the number of batches behind it.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -30,47 +33,53 @@ pub struct Estimate {
     pub blocks: usize,
 }
 
-/// Batched sums of `K` primitive quantities.
+/// Batched sums of `dim` primitive quantities.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Blocks<const K: usize> {
-    /// Completed batches: the sums of each primitive.
-    #[serde(with = "serde_big_array")]
-    batches: Vec<[f64; K]>,
+pub struct Blocks {
+    dim: usize,
+    /// Completed batches, `dim` sums each, one after the other.
+    batches: Vec<f64>,
     /// The batch being filled.
-    #[serde(with = "serde_array")]
-    partial: [f64; K],
+    partial: Vec<f64>,
     partial_count: u64,
     /// Samples per completed batch.
     batch_len: u64,
 }
 
-impl<const K: usize> Default for Blocks<K> {
-    fn default() -> Self {
+impl Blocks {
+    /// Batches of samples with `dim` primitives.
+    pub fn new(dim: usize) -> Self {
         Blocks {
+            dim,
             batches: Vec::new(),
-            partial: [0.0; K],
+            partial: vec![0.0; dim],
             partial_count: 0,
             batch_len: 1,
         }
     }
-}
 
-impl<const K: usize> Blocks<K> {
+    /// Number of primitives per sample.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+
     /// Adds one sample.
-    pub fn push(&mut self, x: &[f64; K]) {
+    pub fn push(&mut self, x: &[f64]) {
+        assert_eq!(x.len(), self.dim, "sample of the wrong length");
         for (p, v) in self.partial.iter_mut().zip(x) {
             *p += v;
         }
         self.partial_count += 1;
         if self.partial_count == self.batch_len {
-            self.batches.push(self.partial);
-            self.partial = [0.0; K];
+            self.batches.extend_from_slice(&self.partial);
+            self.partial.fill(0.0);
             self.partial_count = 0;
-            if self.batches.len() == MAX_BATCHES {
-                let merged: Vec<[f64; K]> = self
+            if self.len() == MAX_BATCHES {
+                let d = self.dim;
+                let merged: Vec<f64> = self
                     .batches
-                    .chunks(2)
-                    .map(|c| std::array::from_fn(|k| c[0][k] + c[1][k]))
+                    .chunks(2 * d)
+                    .flat_map(|c| (0..d).map(move |k| c[k] + c[d + k]))
                     .collect();
                 self.batches = merged;
                 self.batch_len *= 2;
@@ -80,12 +89,12 @@ impl<const K: usize> Blocks<K> {
 
     /// Number of samples in completed batches.
     pub fn samples(&self) -> u64 {
-        self.batches.len() as u64 * self.batch_len
+        self.len() as u64 * self.batch_len
     }
 
     /// Number of completed batches.
     pub fn len(&self) -> usize {
-        self.batches.len()
+        self.batches.len() / self.dim.max(1)
     }
 
     /// True when no batch is complete.
@@ -93,116 +102,155 @@ impl<const K: usize> Blocks<K> {
         self.batches.is_empty()
     }
 
-    /// Estimate of `f(means)` over the completed batches, with its jackknife error.
-    pub fn estimate(&self, f: impl Fn(&[f64; K]) -> f64) -> Estimate {
-        self.estimate_range(0, self.batches.len(), f)
+    fn batch(&self, b: usize) -> &[f64] {
+        &self.batches[b * self.dim..(b + 1) * self.dim]
     }
 
-    fn estimate_range(&self, from: usize, to: usize, f: impl Fn(&[f64; K]) -> f64) -> Estimate {
-        let b = to - from;
-        if b == 0 {
-            return Estimate {
-                mean: f64::NAN,
-                stderr: f64::NAN,
-                blocks: 0,
-            };
+    /// Mean of every primitive over the completed batches (empty when there are none).
+    pub fn mean(&self) -> Vec<f64> {
+        self.mean_range(0, self.len())
+    }
+
+    fn mean_range(&self, from: usize, to: usize) -> Vec<f64> {
+        let mut total = vec![0.0; self.dim];
+        for b in from..to {
+            for (t, x) in total.iter_mut().zip(self.batch(b)) {
+                *t += x;
+            }
         }
+        let n = ((to - from) as u64 * self.batch_len) as f64;
+        total.iter_mut().for_each(|t| *t /= n);
+        total
+    }
+
+    /// Estimate of `f(means)` over the completed batches, with its jackknife error.
+    pub fn estimate(&self, f: impl Fn(&[f64]) -> f64) -> Estimate {
+        self.estimate_many(1, |m, out| out[0] = f(m))[0]
+    }
+
+    /// Estimates of the `k` values `f(means)` writes, each with its jackknife error; for curves,
+    /// where one pass over the batches serves every point.
+    ///
+    /// The error is taken at the blocking level where it stops growing (Flyvbjerg & Petersen,
+    /// J. Chem. Phys. 91, 461, 1989): starting from the finest batches, pairs are merged while
+    /// the coarser level's error exceeds the finer one's by more than its own statistical
+    /// uncertainty `1/√(2(B−1))`, down to [`MIN_BATCHES`] batches. Batches shorter than the
+    /// correlation time would underestimate it.
+    pub fn estimate_many(&self, k: usize, f: impl Fn(&[f64], &mut [f64])) -> Vec<Estimate> {
+        let mut levels = vec![self.estimate_range(0, self.len(), k, &f)];
+        let mut coarse = self.coarsen();
+        while coarse.len() >= MIN_BATCHES {
+            levels.push(coarse.estimate_range(0, coarse.len(), k, &f));
+            coarse = coarse.coarsen();
+        }
+        (0..k)
+            .map(|q| {
+                let mut i = 0;
+                while i + 1 < levels.len() {
+                    let (fine, next) = (levels[i][q], levels[i + 1][q]);
+                    let tol = 1.0 + 1.0 / (2.0 * (next.blocks as f64 - 1.0)).sqrt();
+                    if next.stderr > fine.stderr * tol {
+                        i += 1;
+                    } else {
+                        break;
+                    }
+                }
+                Estimate {
+                    mean: levels[0][q].mean,
+                    ..levels[i][q]
+                }
+            })
+            .collect()
+    }
+
+    /// The same samples in batches twice as long (an odd last batch is dropped).
+    fn coarsen(&self) -> Blocks {
+        let d = self.dim;
+        let pairs = self.len() / 2;
+        let batches = (0..pairs)
+            .flat_map(|p| {
+                let (a, b) = (self.batch(2 * p), self.batch(2 * p + 1));
+                (0..d).map(move |k| a[k] + b[k])
+            })
+            .collect();
+        Blocks {
+            dim: d,
+            batches,
+            partial: vec![0.0; d],
+            partial_count: 0,
+            batch_len: 2 * self.batch_len,
+        }
+    }
+
+    fn estimate_range(
+        &self,
+        from: usize,
+        to: usize,
+        k: usize,
+        f: &impl Fn(&[f64], &mut [f64]),
+    ) -> Vec<Estimate> {
+        let b = to - from;
+        let nan = Estimate {
+            mean: f64::NAN,
+            stderr: f64::NAN,
+            blocks: b,
+        };
+        if b == 0 {
+            return vec![nan; k];
+        }
+        let d = self.dim;
         let bl = self.batch_len as f64;
-        let mut total = [0.0; K];
-        for batch in &self.batches[from..to] {
-            for k in 0..K {
-                total[k] += batch[k];
+        let mut total = vec![0.0; d];
+        for i in from..to {
+            for (t, x) in total.iter_mut().zip(self.batch(i)) {
+                *t += x;
             }
         }
         let n = b as f64 * bl;
-        let mean: [f64; K] = std::array::from_fn(|k| total[k] / n);
-        let value = f(&mean);
+        let mean: Vec<f64> = total.iter().map(|t| t / n).collect();
+        let mut value = vec![0.0; k];
+        f(&mean, &mut value);
         if b < 2 {
-            return Estimate {
-                mean: value,
-                stderr: f64::NAN,
-                blocks: b,
-            };
+            return value.iter().map(|&v| Estimate { mean: v, ..nan }).collect();
         }
-        let loo: Vec<f64> = self.batches[from..to]
-            .iter()
-            .map(|batch| {
-                let m: [f64; K] = std::array::from_fn(|k| (total[k] - batch[k]) / (n - bl));
-                f(&m)
+        let mut loo = vec![0.0; k * b];
+        let mut m = vec![0.0; d];
+        for (j, i) in (from..to).enumerate() {
+            for ((mk, t), x) in m.iter_mut().zip(&total).zip(self.batch(i)) {
+                *mk = (t - x) / (n - bl);
+            }
+            f(&m, &mut loo[j * k..(j + 1) * k]);
+        }
+        (0..k)
+            .map(|q| {
+                let xs = (0..b).map(|j| loo[j * k + q]);
+                let avg = xs.clone().sum::<f64>() / b as f64;
+                let var = (b as f64 - 1.0) / b as f64 * xs.map(|x| (x - avg).powi(2)).sum::<f64>();
+                Estimate {
+                    mean: value[q],
+                    stderr: var.sqrt(),
+                    blocks: b,
+                }
             })
-            .collect();
-        let avg = loo.iter().sum::<f64>() / b as f64;
-        let var = (b as f64 - 1.0) / b as f64 * loo.iter().map(|x| (x - avg).powi(2)).sum::<f64>();
-        Estimate {
-            mean: value,
-            stderr: var.sqrt(),
-            blocks: b,
-        }
+            .collect()
     }
 
     /// Drift statistic of `f`: the difference of the estimates over the second and first
     /// halves of the batches over its standard error. `None` with fewer than 8 batches.
-    pub fn drift(&self, f: impl Fn(&[f64; K]) -> f64 + Copy) -> Option<f64> {
-        let b = self.batches.len();
+    pub fn drift(&self, f: impl Fn(&[f64]) -> f64 + Copy) -> Option<f64> {
+        let b = self.len();
         if b < 8 {
             return None;
         }
         let h = b / 2;
-        let first = self.estimate_range(0, h, f);
-        let second = self.estimate_range(b - h, b, f);
+        let g = |m: &[f64], out: &mut [f64]| out[0] = f(m);
+        let first = self.estimate_range(0, h, 1, &g)[0];
+        let second = self.estimate_range(b - h, b, 1, &g)[0];
         // A quantity conserved to rounding (T of an elastic gas) has errors of order 1e-15:
         // differences below 1e-9 of the value are not drift.
         let floor = 1e-9 * first.mean.abs().max(second.mean.abs());
         let se = (first.stderr.powi(2) + second.stderr.powi(2) + floor * floor).sqrt();
         Some((second.mean - first.mean) / se)
-    }
-}
-
-/// Serde of `Vec<[f64; K]>` for any `K` (serde derives arrays only up to 32).
-mod serde_big_array {
-    use serde::de::Error;
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
-
-    #[allow(clippy::ptr_arg)] // serde's `with` passes the field itself, a `&Vec`.
-    pub fn serialize<S: Serializer, const K: usize>(
-        v: &Vec<[f64; K]>,
-        s: S,
-    ) -> Result<S::Ok, S::Error> {
-        let flat: Vec<f64> = v.iter().flatten().copied().collect();
-        flat.serialize(s)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>, const K: usize>(
-        d: D,
-    ) -> Result<Vec<[f64; K]>, D::Error> {
-        let flat = Vec::<f64>::deserialize(d)?;
-        if flat.len() % K != 0 {
-            return Err(D::Error::custom("batch sums of the wrong length"));
-        }
-        Ok(flat
-            .chunks(K)
-            .map(|c| std::array::from_fn(|k| c[k]))
-            .collect())
-    }
-}
-
-/// Serde of `[f64; K]` for any `K`.
-mod serde_array {
-    use serde::de::Error;
-    use serde::{Deserialize, Deserializer, Serialize, Serializer};
-
-    pub fn serialize<S: Serializer, const K: usize>(v: &[f64; K], s: S) -> Result<S::Ok, S::Error> {
-        v.as_slice().serialize(s)
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>, const K: usize>(
-        d: D,
-    ) -> Result<[f64; K], D::Error> {
-        let v = Vec::<f64>::deserialize(d)?;
-        if v.len() != K {
-            return Err(D::Error::custom("array of the wrong length"));
-        }
-        Ok(std::array::from_fn(|k| v[k]))
     }
 }
 
@@ -214,14 +262,31 @@ mod tests {
 
     #[test]
     fn batch_count_stays_between_half_and_full() {
-        let mut b = Blocks::<1>::default();
+        let mut b = Blocks::new(1);
         for i in 0..10_000 {
             b.push(&[i as f64]);
             if b.samples() >= MAX_BATCHES as u64 {
                 assert!(b.len() >= MAX_BATCHES / 2 && b.len() < MAX_BATCHES);
             }
         }
-        assert_eq!(b.estimate(|m| m[0]).blocks, b.len());
+        // A ramp is correlated at every scale: the error comes from the coarsest level.
+        let est = b.estimate(|m| m[0]);
+        assert!(
+            est.blocks >= MIN_BATCHES && est.blocks < MIN_BATCHES * 2,
+            "{}",
+            est.blocks
+        );
+        // White noise has its plateau at the finest level (up to the noise of the errors).
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(2);
+        let mut w = Blocks::new(1);
+        for _ in 0..100_000 {
+            let x: f64 = StandardNormal.sample(&mut rng);
+            w.push(&[x]);
+        }
+        let est = w.estimate(|m| m[0]);
+        assert!(est.blocks >= w.len() / 4, "{} of {}", est.blocks, w.len());
+        let exact = (1.0 / w.samples() as f64).sqrt();
+        assert!((est.stderr / exact - 1.0).abs() < 0.3);
     }
 
     /// An AR(1) series x_t = a x_{t−1} + ε has the known variance of its mean
@@ -231,7 +296,7 @@ mod tests {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
         let a: f64 = 0.9;
         let n = 400_000;
-        let mut b = Blocks::<1>::default();
+        let mut b = Blocks::new(1);
         let mut x = 0.0;
         for _ in 0..n {
             let e: f64 = StandardNormal.sample(&mut rng);
@@ -252,7 +317,7 @@ mod tests {
 
     #[test]
     fn jackknife_of_a_ratio_is_finite_and_drift_is_detected() {
-        let mut b = Blocks::<2>::default();
+        let mut b = Blocks::new(2);
         for i in 0..4096 {
             let t = i as f64;
             b.push(&[1.0 + 0.001 * t, 2.0]);

@@ -1,0 +1,152 @@
+//! Where each primitive average sits in a sample vector, for the observables of a scene.
+//!
+//! A sample is one flat `Vec<f64>`: the scalars every run records (T, θ, Λ and the time and
+//! collision increments), then only the blocks the requested observables need (moments of a
+//! component, its histogram, the pressure sums, cell and profile histograms, g(r) shells).
+//! An observable that was not asked for has no block and costs nothing.
+
+use super::{Comp, Observable, ObservableSet};
+use crate::params::Scene;
+
+/// Number of velocity components.
+pub const COMPONENTS: usize = 6;
+/// Velocity histograms span `[−VDF_XMAX, VDF_XMAX]` standard deviations.
+pub const VDF_XMAX: f64 = 10.0;
+/// Bins of a velocity histogram (width 0.1 σ).
+pub const VDF_BINS: usize = 200;
+/// Cell-statistics histograms span `[0, CELL_XMAX)` times the mean.
+pub const CELL_XMAX: f64 = 4.0;
+/// Bins of a cell-statistics histogram.
+pub const CELL_BINS: usize = 80;
+
+/// Offsets of the primitives of one scene's samples.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layout {
+    /// Length of a sample.
+    pub dim: usize,
+    /// Instantaneous T, θ, Λ.
+    pub t: usize,
+    /// θ.
+    pub theta: usize,
+    /// Λ.
+    pub lambda: usize,
+    /// Time since the previous sample.
+    pub dt: usize,
+    /// Collisions since the previous sample.
+    pub dcoll: usize,
+    /// Sliding collisions since the previous sample.
+    pub dslide: usize,
+    /// Energy dissipated since the previous sample.
+    pub ddiss: usize,
+    /// Raw moments `⟨ζ^n⟩`, n = 1…4, of each component (when needed).
+    pub moments: [Option<usize>; COMPONENTS],
+    /// Velocity histogram of each component (when needed), fractions of spheres per bin.
+    pub hist: [Option<usize>; COMPONENTS],
+    /// Kinetic stress `Σ C_a C_b / V` (xx, yy, zz, xy, xz, yz), then the collisional virial
+    /// increments `Σ r_ij,a J_b` (9, row-major).
+    pub pressure: Option<usize>,
+    /// Histograms of local φ/⟨φ⟩, T/⟨T⟩, θ/⟨θ⟩ over the statistics cells.
+    pub cells: Option<usize>,
+    /// Per y-bin: fraction of spheres, Σ v_x, Σ C², Σ Ω² (all over N).
+    pub profile: Option<usize>,
+    /// Pair counts per shell of g(r).
+    pub gr: Option<usize>,
+    /// Pair sums of ζ_a ζ_b per shell, one block per pair of `corr`.
+    pub corr: Vec<(Comp, Comp, usize)>,
+    /// Statistics cells per side (Fig. 2 and the Eq. 17 reference).
+    pub stat_cells: usize,
+    /// Bins of the y-profiles.
+    pub profile_bins: usize,
+    /// Shells of g(r) and their width.
+    pub gr_bins: usize,
+    /// Shell width of g(r).
+    pub gr_dr: f64,
+    /// Whether the velocity distributions use the cell-wise means of Eq. 17.
+    pub vdf_cell_reference: bool,
+    /// Whether the evolution curve is recorded.
+    pub evolution: bool,
+}
+
+impl Layout {
+    /// The layout of a scene's samples.
+    pub fn new(set: &ObservableSet, scene: &Scene) -> Layout {
+        let mut dim = 0;
+        let mut take = |k: usize| {
+            let o = dim;
+            dim += k;
+            o
+        };
+        let (t, theta, lambda) = (take(1), take(1), take(1));
+        let (dt, dcoll, dslide, ddiss) = (take(1), take(1), take(1), take(1));
+        let needs_hist = |c: Comp| {
+            set.has(Observable::Alpha(c))
+                || set.has(Observable::Delta(c))
+                || set.has(Observable::Vdf)
+        };
+        let corr_pairs: Vec<(Comp, Comp)> = set
+            .iter()
+            .filter_map(|o| match o {
+                Observable::Corr(a, b) => Some((a, b)),
+                _ => None,
+            })
+            .collect();
+        let needs_moments = |c: Comp| {
+            set.has(Observable::Kurtosis(c))
+                || needs_hist(c)
+                || corr_pairs.iter().any(|&(a, b)| a == c || b == c)
+        };
+        let moments = Comp::ALL.map(|c| needs_moments(c).then(|| take(4)));
+        let hist = Comp::ALL.map(|c| needs_hist(c).then(|| take(VDF_BINS)));
+        let pressure_obs = set.any(|o| {
+            matches!(
+                o,
+                Observable::Pressure
+                    | Observable::Stress(..)
+                    | Observable::Viscosity
+                    | Observable::N1
+                    | Observable::N2
+            )
+        });
+        let pressure = pressure_obs.then(|| take(6 + 9));
+        let cells = set.has(Observable::Cells).then(|| take(3 * CELL_BINS));
+        let profile_bins = scene.profile_bins;
+        let profile = set.has(Observable::Profile).then(|| take(4 * profile_bins));
+        let rmax = scene.gr_rmax.min(0.5 * scene.box_length());
+        let gr_dr = scene.gr_dr;
+        let gr_bins = ((rmax / gr_dr).floor() as usize).max(1);
+        let needs_pairs = set.has(Observable::Gr) || !corr_pairs.is_empty();
+        let gr = needs_pairs.then(|| take(gr_bins));
+        let corr = corr_pairs
+            .into_iter()
+            .map(|(a, b)| (a, b, take(gr_bins)))
+            .collect();
+        Layout {
+            dim,
+            t,
+            theta,
+            lambda,
+            dt,
+            dcoll,
+            dslide,
+            ddiss,
+            moments,
+            hist,
+            pressure,
+            cells,
+            profile,
+            gr,
+            corr,
+            stat_cells: scene.stat_cells,
+            profile_bins,
+            gr_bins,
+            gr_dr,
+            vdf_cell_reference: scene.vdf_reference == crate::params::VdfReference::Cells,
+            evolution: set.has(Observable::Evolution),
+        }
+    }
+
+    /// Whether the pair loop of g(r) and the correlations runs.
+    pub fn needs_pairs(&self) -> bool {
+        self.gr.is_some()
+    }
+}

@@ -1,0 +1,106 @@
+//! Shape of a velocity distribution: kurtosis (Eqs. 19–20) and the stretched-exponential tail
+//! fit (Eq. 21).
+
+use super::layout::{VDF_BINS, VDF_XMAX};
+
+/// Kurtosis `μ4/μ2²` from the raw moments `m1…m4` (Eq. 19 with the central moments of Eq. 20).
+pub fn kurtosis(m: &[f64]) -> f64 {
+    let (m1, m2, m3, m4) = (m[0], m[1], m[2], m[3]);
+    let mu2 = m2 - m1 * m1;
+    let mu4 = m4 - 4.0 * m1 * m3 + 6.0 * m1 * m1 * m2 - 3.0 * m1.powi(4);
+    mu4 / (mu2 * mu2)
+}
+
+/// Fewest counts (both tails folded) for a histogram bin to enter the tail fit.
+pub const TAIL_MIN_COUNTS: f64 = 25.0;
+
+/// Width of a velocity histogram bin, in standard deviations.
+pub fn bin_width() -> f64 {
+    2.0 * VDF_XMAX / VDF_BINS as f64
+}
+
+/// Centre of bin `b`.
+pub fn bin_centre(b: usize) -> f64 {
+    -VDF_XMAX + (b as f64 + 0.5) * bin_width()
+}
+
+/// The folded distribution `P(|x|)` (density, both tails averaged) at the centres
+/// `x_k = (k + ½) w` of the non-negative bins, from fractions per bin.
+pub fn folded(frac: &[f64]) -> Vec<f64> {
+    let h = VDF_BINS / 2;
+    let w = bin_width();
+    (0..h)
+        .map(|k| 0.5 * (frac[h + k] + frac[h - 1 - k]) / w)
+        .collect()
+}
+
+/// The bins of the folded histogram that enter the tail fit: `ln x ≥ 1` (the paper's rule),
+/// at least [`TAIL_MIN_COUNTS`] counts, and below `P(0)`. `counts` are the folded counts.
+pub fn tail_mask(p: &[f64], counts: &[f64]) -> Vec<bool> {
+    let w = bin_width();
+    (0..p.len())
+        .map(|k| {
+            let x = (k as f64 + 0.5) * w;
+            x.ln() >= 1.0 && counts[k] >= TAIL_MIN_COUNTS && p[k] > 0.0 && p[k] < p[0]
+        })
+        .collect()
+}
+
+/// Least-squares fit of `ln(−ln(P(x)/P(0))) = ln δ + α ln x` over the masked bins of the folded
+/// density `p` (Eq. 21); `(α, δ)`, NaN with fewer than three bins. `P(0)` is the first folded
+/// bin, `|x| < w`.
+pub fn tail_fit(p: &[f64], mask: &[bool]) -> (f64, f64) {
+    let w = bin_width();
+    let (mut n, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for k in 0..p.len() {
+        if !(mask[k] && p[k] > 0.0 && p[k] < p[0]) {
+            continue;
+        }
+        let x = ((k as f64 + 0.5) * w).ln();
+        let y = (-(p[k] / p[0]).ln()).ln();
+        n += 1.0;
+        sx += x;
+        sy += y;
+        sxx += x * x;
+        sxy += x * y;
+    }
+    if n < 3.0 {
+        return (f64::NAN, f64::NAN);
+    }
+    let alpha = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+    let ln_delta = (sy - alpha * sx) / n;
+    (alpha, ln_delta.exp())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kurtosis_of_known_moments() {
+        // Gaussian with mean 1, variance 4: raw moments 1, 5, 13, 73 → κ = 3.
+        assert!((kurtosis(&[1.0, 5.0, 13.0, 73.0]) - 3.0).abs() < 1e-12);
+        // Uniform on [−1, 1]: κ = 9/5.
+        assert!((kurtosis(&[0.0, 1.0 / 3.0, 0.0, 0.2]) - 1.8).abs() < 1e-12);
+    }
+
+    /// Exact bin probabilities of a stretched exponential are fitted back to their α, δ.
+    #[test]
+    fn tail_fit_recovers_a_stretched_exponential() {
+        for &(alpha, delta) in &[(2.0, 0.5), (1.5, 0.8), (1.0, 1.3)] {
+            let frac: Vec<f64> = (0..VDF_BINS)
+                .map(|b| {
+                    let x = bin_centre(b).abs();
+                    (-delta * x.powf(alpha)).exp() * bin_width()
+                })
+                .collect();
+            let p = folded(&frac);
+            let counts: Vec<f64> = p.iter().map(|v| v * 1e12).collect();
+            let mask = tail_mask(&p, &counts);
+            let (a, d) = tail_fit(&p, &mask);
+            // P(0) is the density at x = w/2, not at 0: a small, known bias.
+            assert!((a - alpha).abs() < 0.03, "α {a} vs {alpha}");
+            assert!((d / delta - 1.0).abs() < 0.05, "δ {d} vs {delta}");
+        }
+    }
+}

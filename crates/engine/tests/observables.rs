@@ -1,0 +1,253 @@
+//! Every observable of the paper against theory nobody here wrote: the Maxwell–Boltzmann
+//! equilibrium (Gaussian velocity and spin distributions, g(r) of hard spheres, the
+//! Carnahan–Starling equation of state), an honest standard error, and the Lees–Edwards
+//! profiles.
+
+mod common;
+
+use common::{close, run, scene, stat};
+use granular_engine::sim::carnahan_starling_g;
+use granular_engine::{Engine, Observable, Report, Scene};
+
+fn with(mut s: Scene, names: &str) -> Scene {
+    s.observables = granular_engine::ObservableSet::parse_list(names).unwrap();
+    s
+}
+
+fn curve<'a>(r: &'a Report, name: &str) -> &'a granular_engine::observables::Curve {
+    r.curves
+        .get(name)
+        .unwrap_or_else(|| panic!("no curve {name}"))
+}
+
+/// Elastic, perfectly rough spheres (e = 1, β0 = 1, μ = ∞) without shear conserve energy and
+/// reach the Maxwellian in velocity and spin: κ = 3, α = 2, δ = 1/2, D(x) = 0.
+#[test]
+fn equilibrium_velocity_and_spin_distributions_are_gaussian() {
+    let mut s = scene(1000, 0.05, 1.0, 1.0, f64::INFINITY, 0.0);
+    s.collisions = 1500.0;
+    s.discard = 300.0;
+    let s = with(s, "kurtosis.Cx,kurtosis.Cy,kurtosis.Cz,kurtosis.Omx,kurtosis.Omy,kurtosis.Omz,alpha.Cx,alpha.Omz,delta.Cx,vdf");
+    let (_, r) = run(&s);
+    for c in ["Cx", "Cy", "Cz", "Omx", "Omy", "Omz"] {
+        let k = stat(&r, &format!("kurtosis.{c}"));
+        assert!(
+            close(k.mean, 3.0, k.stderr, 4.0, 0.01),
+            "κ {c} = {} ± {}",
+            k.mean,
+            k.stderr
+        );
+    }
+    for c in ["Cx", "Omz"] {
+        let a = stat(&r, &format!("alpha.{c}"));
+        assert!(
+            close(a.mean, 2.0, a.stderr, 4.0, 0.03),
+            "α {c} = {} ± {}",
+            a.mean,
+            a.stderr
+        );
+    }
+    let d = stat(&r, "delta.Cx");
+    assert!(
+        close(d.mean, 0.5, d.stderr, 4.0, 0.05),
+        "δ = {} ± {}",
+        d.mean,
+        d.stderr
+    );
+    let dev = curve(&r, "dev");
+    for (k, x) in dev.x.iter().enumerate() {
+        if x.abs() <= 2.5 {
+            let (y, e) = (dev.y["Cx"][k], dev.err["Cx"][k]);
+            assert!(y.abs() <= 4.0 * e + 0.03, "D({x}) = {y} ± {e}");
+        }
+    }
+    // The histogram is a normalised density.
+    let vdf = curve(&r, "vdf");
+    let w = vdf.x[1] - vdf.x[0];
+    let total: f64 = vdf.y["Cx"].iter().sum::<f64>() * w;
+    assert!((total - 1.0).abs() < 1e-6, "∫P = {total}");
+}
+
+/// Elastic smooth spheres at φ = 0.1: g(r) → 1 beyond contact, g(1⁺) near Carnahan–Starling,
+/// no velocity correlation, and the pressure of the Carnahan–Starling equation of state
+/// P/(nT) = (1 + φ + φ² − φ³)/(1 − φ)³.
+#[test]
+fn equilibrium_structure_and_pressure_are_those_of_hard_spheres() {
+    let phi = 0.1;
+    let mut s = scene(1500, phi, 1.0, -1.0, 0.0, 0.0);
+    s.collisions = 800.0;
+    s.discard = 100.0;
+    let s = with(s, "T,pressure,pressure.xy,gr,corr.CxCx");
+    let (_, r) = run(&s);
+    let gr = curve(&r, "gr");
+    let g = &gr.y["g"];
+    for (k, &x) in gr.x.iter().enumerate() {
+        if x < 1.0 {
+            assert_eq!(g[k], 0.0, "overlap at r = {x}");
+        }
+    }
+    let far: Vec<f64> =
+        gr.x.iter()
+            .zip(g)
+            .filter(|(x, _)| **x > 2.5 && **x < 4.5)
+            .map(|(_, g)| *g)
+            .collect();
+    let mean_far = far.iter().sum::<f64>() / far.len() as f64;
+    assert!((mean_far - 1.0).abs() < 0.02, "g(r > 2.5) = {mean_far}");
+    let contact = g[gr.x.iter().position(|&x| x > 1.0).unwrap()];
+    let cs = carnahan_starling_g(phi);
+    assert!(
+        (contact / cs - 1.0).abs() < 0.06,
+        "g(1+) = {contact} vs CS {cs}"
+    );
+    let n = 6.0 * phi / std::f64::consts::PI;
+    let t = stat(&r, "T").mean;
+    let p = stat(&r, "pressure");
+    let eos = n * t * (1.0 + phi + phi * phi - phi.powi(3)) / (1.0 - phi).powi(3);
+    assert!(
+        close(p.mean, eos, p.stderr, 3.0, 0.02),
+        "P = {} ± {} vs CS {eos}",
+        p.mean,
+        p.stderr
+    );
+    let pxy = stat(&r, "pressure.xy");
+    assert!(
+        pxy.mean.abs() < 4.0 * pxy.stderr + 1e-3 * eos,
+        "P_xy = {} ± {}",
+        pxy.mean,
+        pxy.stderr
+    );
+    let corr = curve(&r, "corr.CxCx");
+    for (k, &x) in corr.x.iter().enumerate() {
+        if x > 1.2 {
+            let (y, e) = (corr.y["G"][k], corr.err["G"][k]);
+            assert!(y.abs() <= 4.0 * e + 0.02, "G(r = {x}) = {y} ± {e}");
+        }
+    }
+}
+
+/// Over independent replicas, the spread of the means of a time-correlated quantity (T of a
+/// sheared inelastic gas) matches the reported errors: Σ z²/(R−1) ≈ 1.
+#[test]
+fn standard_errors_are_honest_over_replicas() {
+    let replicas = 16;
+    let mut means = Vec::new();
+    let mut errs = Vec::new();
+    for seed in 0..replicas {
+        let mut s = scene(200, 0.02, 0.8, 0.0, 0.3, 1.0);
+        s.collisions = 700.0;
+        s.discard = 200.0;
+        s.seed = 1000 + seed;
+        let s = with(s, "T");
+        let (_, r) = run(&s);
+        let t = stat(&r, "T");
+        means.push(t.mean);
+        errs.push(t.stderr);
+    }
+    let grand = means.iter().sum::<f64>() / replicas as f64;
+    let chi2: f64 = means
+        .iter()
+        .zip(&errs)
+        .map(|(m, e)| ((m - grand) / e).powi(2))
+        .sum::<f64>()
+        / (replicas - 1) as f64;
+    let within = means
+        .iter()
+        .zip(&errs)
+        .filter(|(m, e)| (*m - grand).abs() < **e)
+        .count();
+    assert!(
+        chi2 > 0.4 && chi2 < 2.0,
+        "Σz²/(R−1) = {chi2} (means {means:?}, errors {errs:?})"
+    );
+    assert!(
+        (5..=15).contains(&within),
+        "{within} of {replicas} within one error"
+    );
+}
+
+/// A sheared run's profiles: u_x linear with slope γ, φ, T and θ flat within their errors.
+#[test]
+fn sheared_profiles_are_uniform_shear() {
+    let gamma = 1.0;
+    let mut s = scene(1000, 0.02, 0.7, 0.0, 0.5, gamma);
+    s.collisions = 1200.0;
+    s.discard = 300.0;
+    let s = with(s, "T,profile,cells");
+    let (e, r) = run(&s);
+    let l = e.box_length();
+    let p = curve(&r, "profile");
+    let (ys, ux) = (&p.x, &p.y["ux"]);
+    let nb = ys.len() as f64;
+    let ym = ys.iter().sum::<f64>() / nb;
+    let um = ux.iter().sum::<f64>() / nb;
+    let slope = ys
+        .iter()
+        .zip(ux)
+        .map(|(y, u)| (y - ym) * (u - um))
+        .sum::<f64>()
+        / ys.iter().map(|y| (y - ym).powi(2)).sum::<f64>();
+    assert!((slope / gamma - 1.0).abs() < 0.05, "slope {slope}");
+    assert!((ym - l / 2.0).abs() < 1e-9);
+    for name in ["phi", "T", "theta"] {
+        let (y, err) = (&p.y[name], &p.err[name]);
+        let w: Vec<f64> = err.iter().map(|e| 1.0 / (e * e)).collect();
+        let mean = y.iter().zip(&w).map(|(a, b)| a * b).sum::<f64>() / w.iter().sum::<f64>();
+        let chi2 = y
+            .iter()
+            .zip(err)
+            .map(|(a, e)| ((a - mean) / e).powi(2))
+            .sum::<f64>()
+            / (nb - 1.0);
+        assert!(
+            chi2 < 3.0,
+            "{name} not flat: χ²/dof = {chi2}, {y:?} ± {err:?}"
+        );
+    }
+    // Fig. 2: the local volume fraction has mean 1 in units of φ.
+    let c = curve(&r, "cells");
+    let w = c.x[1] - c.x[0];
+    let mean: f64 = c.x.iter().zip(&c.y["phi"]).map(|(x, p)| x * p * w).sum();
+    assert!((mean - 1.0).abs() < 0.03, "⟨φ_k⟩/φ = {mean}");
+}
+
+/// An observable not asked for is not computed: no statistic, no curve, no sample space.
+#[test]
+fn unrequested_observables_are_absent() {
+    let mut s = scene(200, 0.02, 0.9, 0.0, 1.0, 1.0);
+    s.collisions = 300.0;
+    let s = with(s, "lambda");
+    let e = Engine::new(&s).unwrap();
+    let names: Vec<String> = e.report().stats.into_iter().map(|(n, _)| n).collect();
+    assert_eq!(names, vec!["lambda".to_string()]);
+    assert!(e.report().curves.is_empty());
+    let full = with(s.clone(), "all");
+    let small = granular_engine::observables::Layout::new(&s.observable_set(), &s);
+    let big = granular_engine::observables::Layout::new(&full.observable_set(), &full);
+    assert!(
+        small.dim < 10 && big.dim > 1000,
+        "{} vs {}",
+        small.dim,
+        big.dim
+    );
+    assert!(
+        small.gr.is_none() && small.hist.iter().all(Option::is_none) && small.pressure.is_none()
+    );
+}
+
+/// A target error ends the run at the first synchronisation point where it is met.
+#[test]
+fn target_error_stops_the_run_early() {
+    let mut s = scene(300, 0.02, 0.8, 0.0, 0.5, 1.0);
+    s.collisions = 5000.0;
+    s.discard = 200.0;
+    s.targets.insert("lambda".into(), 2e-3);
+    let (e, r) = run(&s);
+    assert!(r.stopped_by_target);
+    assert!(e.collisions_per_particle() < 5000.0);
+    assert!(stat(&r, "lambda").stderr <= 2e-3);
+    // And it stops at the same point every time.
+    let (_, again) = run(&s);
+    assert_eq!(r.collisions, again.collisions);
+    assert!(Observable::from_name("lambda").is_ok());
+}
