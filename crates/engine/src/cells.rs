@@ -45,6 +45,14 @@ pub struct Cells {
     full_offsets: [isize; 27],
     /// Linear offsets of the 9 new neighbours after a move, by `[dim][dir > 0]`.
     face_offsets: [[[isize; 9]; 2]; 3],
+    /// The same offsets on the grid padded by one ghost layer, `(M+2)³`.
+    padded_full: [isize; 27],
+    padded_face: [[[isize; 9]; 2]; 3],
+    /// Real cell of each padded cell, and the code of its periodic image shift.
+    padded_cell: Vec<u32>,
+    padded_code: Vec<u8>,
+    /// Image shifts by code `(qx+1) + 3(qy+1) + 9(qz+1)`: `q L` per axis.
+    shifts: [V3; 27],
     m: usize,
     w: f64,
     l: f64,
@@ -56,31 +64,63 @@ pub struct Cells {
 impl Cells {
     /// An empty grid of `m³` cells over a box of edge `l`, for `n` spheres.
     pub fn new(m: usize, l: f64, n: usize) -> Self {
-        let mi = m as isize;
-        let lin = |d: [isize; 3]| (d[2] * mi + d[1]) * mi + d[0];
-        let mut full_offsets = [0; 27];
-        let mut face_offsets = [[[0; 9]; 2]; 3];
-        let mut counts = [[0usize; 2]; 3];
-        let mut k = 0;
-        for dz in -1..=1 {
-            for dy in -1..=1 {
-                for dx in -1..=1 {
-                    let d = [dx, dy, dz];
-                    full_offsets[k] = lin(d);
-                    k += 1;
-                    for dim in 0..3 {
-                        if d[dim] != 0 {
-                            let side = usize::from(d[dim] > 0);
-                            face_offsets[dim][side][counts[dim][side]] = lin(d);
-                            counts[dim][side] += 1;
+        let offsets = |side: isize| {
+            let lin = |d: [isize; 3]| (d[2] * side + d[1]) * side + d[0];
+            let mut full = [0; 27];
+            let mut face = [[[0; 9]; 2]; 3];
+            let mut counts = [[0usize; 2]; 3];
+            let mut k = 0;
+            for dz in -1..=1 {
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        let d = [dx, dy, dz];
+                        full[k] = lin(d);
+                        k += 1;
+                        for dim in 0..3 {
+                            if d[dim] != 0 {
+                                let s = usize::from(d[dim] > 0);
+                                face[dim][s][counts[dim][s]] = lin(d);
+                                counts[dim][s] += 1;
+                            }
                         }
                     }
                 }
             }
+            (full, face)
+        };
+        let (full_offsets, face_offsets) = offsets(m as isize);
+        let (padded_full, padded_face) = offsets(m as isize + 2);
+        let pm = m + 2;
+        let mut padded_cell = vec![0u32; pm * pm * pm];
+        let mut padded_code = vec![0u8; pm * pm * pm];
+        for pz in 0..pm {
+            for py in 0..pm {
+                for px in 0..pm {
+                    let (x, qx) = wrap(px as isize - 1, m as isize);
+                    let (y, qy) = wrap(py as isize - 1, m as isize);
+                    let (z, qz) = wrap(pz as isize - 1, m as isize);
+                    let p = (pz * pm + py) * pm + px;
+                    padded_cell[p] = ((z as usize * m + y as usize) * m + x as usize) as u32;
+                    padded_code[p] = ((qx + 1) + 3 * (qy + 1) + 9 * (qz + 1)) as u8;
+                }
+            }
         }
+        let shifts = std::array::from_fn(|code| {
+            let q = [
+                (code % 3) as f64 - 1.0,
+                ((code / 3) % 3) as f64 - 1.0,
+                (code / 9) as f64 - 1.0,
+            ];
+            [q[0] * l, q[1] * l, q[2] * l]
+        });
         Cells {
             full_offsets,
             face_offsets,
+            padded_full,
+            padded_face,
+            padded_cell,
+            padded_code,
+            shifts,
             m,
             w: l / m as f64,
             l,
@@ -200,6 +240,7 @@ impl Cells {
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
         4 * (self.head.capacity() + self.next.capacity() + self.prev.capacity())
+            + 5 * self.padded_cell.capacity()
     }
 
     /// Empties every cell.
@@ -224,6 +265,38 @@ impl Cells {
         }
     }
 
+    /// For a cell whose neighbourhood crosses no sheared face, the padded-grid index of the
+    /// cell and the padded offsets of the cells of `scan`; each padded cell `p` stands for the
+    /// real cell [`Cells::padded_target`]`(p)` seen through a periodic image.
+    #[inline(always)]
+    pub fn padded_offsets(
+        &self,
+        c: [usize; 3],
+        scan: Scan,
+        sheared: bool,
+    ) -> Option<(usize, &[isize])> {
+        if scan == Scan::EpochColumn || (sheared && (c[1] == 0 || c[1] + 1 == self.m)) {
+            return None;
+        }
+        let pm = self.m + 2;
+        let base = ((c[2] + 1) * pm + c[1] + 1) * pm + c[0] + 1;
+        let offsets: &[isize] = match scan {
+            Scan::Full => &self.padded_full,
+            Scan::Face { dim, dir } => &self.padded_face[dim][usize::from(dir > 0)],
+            Scan::EpochColumn => &[],
+        };
+        Some((base, offsets))
+    }
+
+    /// The real cell and image shift of padded cell `p`.
+    #[inline(always)]
+    pub fn padded_target(&self, p: usize) -> (u32, V3) {
+        (
+            self.padded_cell[p],
+            self.shifts[self.padded_code[p] as usize],
+        )
+    }
+
     /// Calls `f(cell, shift_r, shift_vx)` for the cells of `scan` around cell `c`: adding the
     /// shift to a sphere's position (and `shift_vx` to its `v_x`) gives the image next to `c`.
     /// `t` is the clock time of the shift.
@@ -241,6 +314,13 @@ impl Cells {
             let base = self.index(c) as isize;
             for &o in offsets {
                 f((base + o) as u32, [0.0; 3], 0.0);
+            }
+            return;
+        }
+        if let Some((base, offsets)) = self.padded_offsets(c, scan, bnd.sheared()) {
+            for &o in offsets {
+                let (cell, shift) = self.padded_target((base as isize + o) as usize);
+                f(cell, shift, 0.0);
             }
             return;
         }
@@ -392,6 +472,40 @@ mod tests {
             fast.sort();
             general.sort();
             assert_eq!(fast, general, "{scan:?}");
+        }
+    }
+
+    #[test]
+    fn padded_offsets_match_the_general_scan_at_faces() {
+        for m in [1usize, 2, 3, 6] {
+            let l = 2.0 * m as f64 + 1.0;
+            let cells = Cells::new(m, l, 1);
+            let bnd = Boundary::new(l, 0.0, m);
+            let scans = [
+                Scan::Full,
+                Scan::Face { dim: 0, dir: -1 },
+                Scan::Face { dim: 1, dir: 1 },
+                Scan::Face { dim: 2, dir: -1 },
+            ];
+            for scan in scans {
+                for c in [[0, 0, 0], [m - 1, 0, m - 1], [0, m - 1, m / 2]] {
+                    let mut padded = visited(&cells, c, scan, &bnd);
+                    let mut general = Vec::new();
+                    cells.for_each_neighbour_general(c, scan, &bnd, 0.0, |cell, s, _| {
+                        general.push((
+                            cell,
+                            [
+                                s[0].round() as i64,
+                                s[1].round() as i64,
+                                s[2].round() as i64,
+                            ],
+                        ));
+                    });
+                    padded.sort();
+                    general.sort();
+                    assert_eq!(padded, general, "m {m} {scan:?} {c:?}");
+                }
+            }
         }
     }
 

@@ -409,9 +409,15 @@ impl Engine {
             for &o in offsets {
                 self.scan_cell(i, ri, ki.v, (base + o) as u32, [0.0; 3], 0.0, best);
             }
+        } else if let Some((base, offsets)) = self.cells.padded_offsets(c, scan, self.bnd.sheared())
+        {
+            for &o in offsets {
+                let (cell, shift) = self.cells.padded_target((base as isize + o) as usize);
+                self.scan_cell(i, ri, ki.v, cell, shift, 0.0, best);
+            }
         } else {
             self.cells
-                .for_each_neighbour(c, scan, &self.bnd, now, |cell, shift, svx| {
+                .for_each_neighbour_general(c, scan, &self.bnd, now, |cell, shift, svx| {
                     self.scan_cell(i, ri, ki.v, cell, shift, svx, best);
                 });
         }
