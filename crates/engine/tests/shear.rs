@@ -72,23 +72,32 @@ fn streamwise_profile_is_linear_with_the_shear_rate() {
     assert!(um.abs() < 0.05 * gamma * l, "mean flow {um}");
 }
 
-/// A long sheared run keeps every sphere inside the box and none overlapping.
+/// A long sheared run keeps every sphere inside the box and none overlapping, checked at
+/// every synchronisation point, for the automatic cells and for unit cells (more spheres in the
+/// rows next to the sheared faces, more epoch events).
 #[test]
 fn long_sheared_run_loses_and_overlaps_nothing() {
-    let mut s = scene(400, 0.2, 0.7, 0.4, 0.3, 1.0);
-    s.collisions = 3000.0;
-    let (e, r) = run(&s);
-    let l = e.box_length();
-    for p in e.positions() {
-        assert!(
-            p.iter().all(|&x| x > -1e-9 && x < l + 1e-9),
-            "{p:?} outside [0, {l}]"
-        );
+    for cell_size in [None, Some(1.0)] {
+        let mut s = scene(400, 0.2, 0.7, 0.4, 0.3, 1.0);
+        s.collisions = 3000.0;
+        s.cell_size = cell_size;
+        let mut e = Engine::new(&s).unwrap();
+        let l = e.box_length();
+        loop {
+            let status = e.advance().unwrap();
+            for p in e.positions() {
+                assert!(p.iter().all(|&x| x > -1e-9 && x < l + 1e-9), "{p:?} outside [0, {l}]");
+            }
+            let d = min_pair_distance(&e);
+            assert!(d > 1.0 - 1e-9, "closest pair at {d} after {} collisions per particle", e.collisions_per_particle());
+            if status == Status::Finished {
+                break;
+            }
+        }
+        let r = e.report();
+        assert_eq!(e.positions().len(), 400);
+        assert!(r.counters.le_crossings > 1000 && r.counters.epochs > 100);
     }
-    assert_eq!(e.positions().len(), 400);
-    let d = min_pair_distance(&e);
-    assert!(d > 1.0 - 1e-9, "closest pair at {d}");
-    assert!(r.counters.le_crossings > 1000 && r.counters.epochs > 100);
 }
 
 /// The neighbour grid is bookkeeping: unit cells and the automatic (larger) cells give the
