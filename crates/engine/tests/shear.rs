@@ -86,10 +86,17 @@ fn long_sheared_run_loses_and_overlaps_nothing() {
         loop {
             let status = e.advance().unwrap();
             for p in e.positions() {
-                assert!(p.iter().all(|&x| x > -1e-9 && x < l + 1e-9), "{p:?} outside [0, {l}]");
+                assert!(
+                    p.iter().all(|&x| x > -1e-9 && x < l + 1e-9),
+                    "{p:?} outside [0, {l}]"
+                );
             }
             let d = min_pair_distance(&e);
-            assert!(d > 1.0 - 1e-9, "closest pair at {d} after {} collisions per particle", e.collisions_per_particle());
+            assert!(
+                d > 1.0 - 1e-9,
+                "closest pair at {d} after {} collisions per particle",
+                e.collisions_per_particle()
+            );
             if status == Status::Finished {
                 break;
             }

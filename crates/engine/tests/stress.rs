@@ -14,7 +14,13 @@ fn small_sheared_boxes_never_overlap() {
     let cpp = if slow { 2000.0 } else { 300.0 };
     for seed in 0..seeds {
         // (n, φ): cells per side from 1 to ~7, dilute and dense.
-        for &(n, phi, e) in &[(6usize, 0.005, 0.9), (10, 0.01, 0.8), (30, 0.05, 0.95), (60, 0.3, 0.6), (200, 0.1, 0.9)] {
+        for &(n, phi, e) in &[
+            (6usize, 0.005, 0.9),
+            (10, 0.01, 0.8),
+            (30, 0.05, 0.95),
+            (60, 0.3, 0.6),
+            (200, 0.1, 0.9),
+        ] {
             let mut s = scene(n, phi, e, 0.2, 0.4, 1.0);
             s.collisions = cpp;
             s.discard = 10.0;
@@ -23,7 +29,11 @@ fn small_sheared_boxes_never_overlap() {
             loop {
                 let status = eng.advance().unwrap();
                 let d = min_pair_distance(&eng);
-                assert!(d > 1.0 - 1e-9, "n {n} φ {phi} seed {seed}: pair at {d} ({} cells per side)", eng.cells_per_side());
+                assert!(
+                    d > 1.0 - 1e-9,
+                    "n {n} φ {phi} seed {seed}: pair at {d} ({} cells per side)",
+                    eng.cells_per_side()
+                );
                 if status == Status::Finished {
                     break;
                 }
