@@ -35,7 +35,15 @@ pub struct EventQueue {
     t0: f64,
     cur: usize,
     heap: HeapQueue,
+    /// Buckets advanced and events they brought since the last check of the width.
+    advanced: u32,
+    moved: u32,
+    /// Times the width was changed since the last build.
+    resized: u32,
 }
+
+/// Buckets advanced between checks of the bucket width.
+const WIDTH_CHECK: u32 = 4096;
 
 impl EventQueue {
     /// Builds the calendar from the key of every sphere `0..n`, at time `now`.
@@ -51,15 +59,30 @@ impl EventQueue {
             }
         }
         let mean = if count > 0 { sum / count as f64 } else { 1.0 };
-        let nb = (2 * n).next_power_of_two().max(16);
         // About two events per bucket: the n keys spread over ~mean time after now.
-        self.width = if mean > 0.0 {
+        let width = if mean > 0.0 {
             2.0 * mean / n.max(1) as f64
         } else {
             1.0
         };
-        self.t0 = now;
+        self.rebuild_with(width, now);
+        self.resized = 0;
+    }
+
+    /// Times the bucket width was adapted since the last build.
+    pub fn resized(&self) -> u32 {
+        self.resized
+    }
+
+    /// Lays every key out again over buckets of `width` starting at `t0`.
+    fn rebuild_with(&mut self, width: f64, t0: f64) {
+        let n = self.key.len();
+        let nb = (2 * n).next_power_of_two().max(16);
+        self.width = width;
+        self.t0 = t0;
         self.cur = 0;
+        self.advanced = 0;
+        self.moved = 0;
         self.heads.clear();
         self.heads.resize(nb, NONE);
         self.overflow = NONE;
@@ -72,6 +95,25 @@ impl EventQueue {
         self.heap.clear(n);
         for i in 0..n as u32 {
             self.place(i);
+        }
+    }
+
+    /// Keeps about two events per bucket as the event rate changes (a gas heating up under
+    /// shear, or cooling): every [`WIDTH_CHECK`] buckets or events moved, a mean far from two
+    /// rebuilds the calendar. The order of events does not depend on the width.
+    fn check_width(&mut self, per_bucket: f64) {
+        self.advanced = 0;
+        self.moved = 0;
+        if !(0.5..=8.0).contains(&per_bucket) {
+            let factor = if per_bucket > 0.0 {
+                2.0 / per_bucket
+            } else {
+                4.0
+            };
+            let start = self.t0 + self.cur as f64 * self.width;
+            let resized = self.resized + 1;
+            self.rebuild_with(self.width * factor.clamp(1.0 / 64.0, 64.0), start);
+            self.resized = resized;
         }
     }
 
@@ -178,7 +220,13 @@ impl EventQueue {
             let nx = self.next[p as usize];
             self.loc[p as usize] = IN_HEAP;
             self.heap.push(p, self.key[p as usize]);
+            self.moved += 1;
             p = nx;
+        }
+        self.advanced += 1;
+        // Many buckets, or many events through few buckets: time to look at the width.
+        if self.advanced >= WIDTH_CHECK || self.moved >= WIDTH_CHECK {
+            self.check_width(self.moved as f64 / self.advanced as f64);
         }
         true
     }
@@ -387,6 +435,30 @@ impl ReferenceQueue {
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    /// Events that become a thousand times more frequent than at the build (a gas heating up
+    /// under shear): the calendar adapts its width and keeps the exact order.
+    #[test]
+    fn calendar_follows_a_changing_event_rate() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
+        let n = 1000;
+        let keys: Vec<f64> = (0..n).map(|_| rng.gen_range(0.0..1000.0)).collect();
+        let mut cal = EventQueue::default();
+        let mut reference = ReferenceQueue::default();
+        cal.build(keys.iter().copied(), 0.0);
+        reference.build(keys.iter().copied());
+        for step in 0..200_000 {
+            let r = reference.peek();
+            assert_eq!(cal.peek(), r, "step {step}");
+            let nt = r.0 + rng.gen_range(0.0..1.0);
+            cal.update(r.1, nt);
+            reference.update(r.1, nt);
+        }
+        assert!(
+            cal.resized() > 0,
+            "the width never followed the faster events"
+        );
+    }
 
     /// Drives the calendar, the heap and the reference with the access pattern of the event
     /// loop (pop the earliest, give it a later key; sometimes move any key, with ties and
