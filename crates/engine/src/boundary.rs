@@ -103,7 +103,7 @@ impl Boundary {
     }
 
     /// Turns `dr = r_j − r_i`, `dv = v_j − v_i` (both at time `t`) into those of the nearest
-    /// image of j.
+    /// image of j. Both spheres must lie in the box `[0, L)³` (up to rounding).
     #[inline]
     pub fn nearest_image(&self, dr: &mut V3, dv: &mut V3, t: f64) {
         let h = 0.5 * self.l;
@@ -116,8 +116,19 @@ impl Boundary {
             dr[0] += self.delta_eff(t);
             dv[0] += self.gl;
         }
-        dr[0] -= self.l * (dr[0] / self.l).round();
-        dr[2] -= self.l * (dr[2] / self.l).round();
+        // Both spheres lie within the box (up to rounding), so z needs at most one shift and
+        // x, which the sheared image may have moved by up to another L, at most two.
+        while dr[0] > h {
+            dr[0] -= self.l;
+        }
+        while dr[0] < -h {
+            dr[0] += self.l;
+        }
+        if dr[2] > h {
+            dr[2] -= self.l;
+        } else if dr[2] < -h {
+            dr[2] += self.l;
+        }
     }
 
     /// Moves the clock origin to `t`: afterwards time `t` is time 0. Keeps `δ0` in `[0, L)`
@@ -172,6 +183,26 @@ mod tests {
         assert!((dr[1] - 0.7).abs() < 1e-12);
         assert!((dr[0] - 0.2).abs() < 1e-12);
         assert!((dv[0] - 10.0).abs() < 1e-12);
+    }
+
+    /// The sheared image can move x by almost a box length, on top of the periodic wrap: a
+    /// single shift (or a wrong one) would give a pair two boxes apart.
+    #[test]
+    fn nearest_image_with_a_large_offset() {
+        let mut b = Boundary::new(10.0, 1.0, 5);
+        for _ in 0..4 {
+            b.advance_epoch(); // k = 4: δ ≈ 8..10 at t ≈ 0.8..1
+        }
+        let t = 0.95; // δ = 9.5
+        let ri = [9.9, 0.2, 5.0];
+        let rj = [0.3, 9.7, 5.0];
+        let mut dr = [rj[0] - ri[0], rj[1] - ri[1], rj[2] - ri[2]];
+        let mut dv = [0.0; 3];
+        b.nearest_image(&mut dr, &mut dv, t);
+        // j's image below: y − L, x − 9.5 → (0.3 − 9.5 + 10) − 9.9 = −9.1 → +10 = 0.9.
+        assert!((dr[0] - 0.9).abs() < 1e-12, "{dr:?}");
+        assert!((dr[1] + 0.5).abs() < 1e-12);
+        assert!((dv[0] + 10.0).abs() < 1e-12);
     }
 
     #[test]

@@ -6,7 +6,7 @@
 //! correlations, which visits pairs closer than `gr_rmax` through a grid of that cell size.
 
 use crate::cells::{Cells, NONE};
-use crate::observables::layout::{CELL_BINS, CELL_XMAX, VDF_BINS, VDF_XMAX};
+use crate::observables::layout::{CELL_BINS, CELL_XMAX, PAIR_EVERY, VDF_BINS, VDF_XMAX};
 use crate::observables::Comp;
 use crate::particles::Kin;
 use crate::sim::Engine;
@@ -176,7 +176,8 @@ impl Engine {
                 s[base + 3] += norm2(om[i]) / nf;
             }
         }
-        if lay.needs_pairs() {
+        if lay.needs_pairs() && self.counters.samples.is_multiple_of(PAIR_EVERY) {
+            s[lay.gr.expect("pairs without g(r)") - 1] = 1.0;
             self.pair_loop(&pos, &c, &om, &mut s);
         }
         s

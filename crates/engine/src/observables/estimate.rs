@@ -234,8 +234,9 @@ pub fn curves(lay: &Layout, blocks: &Blocks, scene: &Scene, evolution: &[[f64; 5
         let mut c = Curve::new("r", x.clone());
         let est = blocks.estimate_many(nb, |m, o| {
             for (b, v) in o.iter_mut().enumerate() {
-                // Eq. 22: pairs per shell over the ideal-gas expectation N(N−1)/(2V) × shell.
-                *v = m[gr + b] * 2.0 * vol / (n * (n - 1.0) * shell(b));
+                // Eq. 22: pairs per shell over the ideal-gas expectation N(N−1)/(2V) × shell,
+                // per sample that counted pairs (slot gr − 1).
+                *v = m[gr + b] / m[gr - 1] * 2.0 * vol / (n * (n - 1.0) * shell(b));
             }
         });
         c.column("g", &est);

@@ -18,6 +18,9 @@ pub const VDF_BINS: usize = 200;
 pub const CELL_XMAX: f64 = 4.0;
 /// Bins of a cell-statistics histogram.
 pub const CELL_BINS: usize = 80;
+/// The pair loop of g(r) and the correlations runs at one sample in this many: structure
+/// varies slowly, and the loop costs more than the rest of a sample.
+pub const PAIR_EVERY: u64 = 8;
 
 /// Offsets of the primitives of one scene's samples.
 #[derive(Clone, Debug, PartialEq)]
@@ -49,7 +52,8 @@ pub struct Layout {
     pub cells: Option<usize>,
     /// Per y-bin: fraction of spheres, Σ v_x, Σ C², Σ Ω² (all over N).
     pub profile: Option<usize>,
-    /// Pair counts per shell of g(r).
+    /// Pair counts per shell of g(r), after a slot counting the samples that ran the pair
+    /// loop (one in [`PAIR_EVERY`]).
     pub gr: Option<usize>,
     /// Pair sums of ζ_a ζ_b per shell, one block per pair of `corr`.
     pub corr: Vec<(Comp, Comp, usize)>,
@@ -115,7 +119,7 @@ impl Layout {
         let gr_dr = scene.gr_dr;
         let gr_bins = ((rmax / gr_dr).floor() as usize).max(1);
         let needs_pairs = set.has(Observable::Gr) || !corr_pairs.is_empty();
-        let gr = needs_pairs.then(|| take(gr_bins));
+        let gr = needs_pairs.then(|| take(gr_bins + 1) + 1);
         let corr = corr_pairs
             .into_iter()
             .map(|(a, b)| (a, b, take(gr_bins)))
