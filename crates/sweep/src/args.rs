@@ -1,6 +1,8 @@
 //! Command-line interface: clap derive only. The doc comments are the help text.
 
-use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
 
 /// Simulate sheared dilute gases of inelastic, rough, frictional spheres and map their steady
 /// state over parameter grids.
@@ -15,10 +17,138 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Check a grid file, expand it into jobs and add them to the store (idempotent).
+    Plan(PlanArgs),
+    /// Run the store's pending and interrupted jobs on worker threads, checkpointing as
+    /// they go; resumable after Ctrl-C, kill or power loss.
+    Run(RunArgs),
+    /// Jobs per state per sweep, throughput and ETA.
+    Status(StatusArgs),
+    /// A statistic ± its standard error against a parameter, one series per combination of
+    /// the other parameters that vary, replicas combined.
+    Query(QueryArgs),
+    /// Every job with its sweeps, scene, state, attempts and results, for pandas.
+    Export(ExportArgs),
+    /// A first try: plan the quick sweep, run it and print Λ(μ) (plan, run, query in one).
+    Demo(DemoArgs),
     /// Run one scene given by flags, without a store, and print its statistics as JSON.
     Sim(SimArgs),
     /// Measure the engine's collisions per second on the benchmark scenes against N.
     Bench(BenchArgs),
+}
+
+/// The store, shared by every subcommand that uses one.
+#[derive(Debug, Args)]
+pub struct DbArgs {
+    /// The store file (SQLite); `sweep plan` creates it if missing.
+    #[arg(long, value_name = "PATH", default_value = "sweep.db")]
+    pub db: PathBuf,
+}
+
+/// `sweep plan`.
+#[derive(Debug, Args)]
+pub struct PlanArgs {
+    /// The grid file (see docs/cli.md for its format).
+    #[arg(value_name = "GRID.json")]
+    pub grid: PathBuf,
+    #[command(flatten)]
+    pub db: DbArgs,
+}
+
+/// `sweep run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub db: DbArgs,
+    /// Jobs run at once, each on its own thread [default: the number of cores].
+    #[arg(long, value_name = "K")]
+    pub workers: Option<usize>,
+    /// Wall seconds between checkpoints of a running job (taken at the engine's next
+    /// synchronisation point); 0 checkpoints at every one.
+    #[arg(long, value_name = "SECONDS", default_value_t = 30.0)]
+    pub checkpoint_every: f64,
+    /// A running job whose heartbeat is older than this many seconds belongs to a dead
+    /// process and is taken over. At least 5; keep it well above the 1 s heartbeat of
+    /// every process sharing the store.
+    #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
+    pub stale_after: f64,
+    /// Attempts (starts, including takeovers after a crash) before a job is failed for good.
+    #[arg(long, value_name = "N", default_value_t = 3)]
+    pub max_attempts: u32,
+}
+
+/// `sweep status`.
+#[derive(Debug, Args)]
+pub struct StatusArgs {
+    #[command(flatten)]
+    pub db: DbArgs,
+}
+
+/// Output formats of `sweep query`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum QueryFormat {
+    /// Aligned columns, one block per series.
+    Table,
+    /// Comma-separated values with a header row.
+    Csv,
+    /// One JSON document.
+    Json,
+}
+
+/// `sweep query`.
+#[derive(Debug, Args)]
+pub struct QueryArgs {
+    /// The statistic, e.g. lambda, T, theta, ratio, steady.
+    pub stat: String,
+    /// The scene parameter on the horizontal axis, e.g. mu.
+    #[arg(long, value_name = "PARAM")]
+    pub by: String,
+    /// Only jobs whose parameter KEY equals VALUE (repeatable; e.g. --where e=0.9).
+    #[arg(long = "where", value_name = "KEY=VALUE")]
+    pub filters: Vec<String>,
+    /// Only the jobs of this sweep.
+    #[arg(long, value_name = "NAME")]
+    pub sweep: Option<String>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = QueryFormat::Table)]
+    pub format: QueryFormat,
+    #[command(flatten)]
+    pub db: DbArgs,
+}
+
+/// Output formats of `sweep export`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExportFormat {
+    /// One row per job, one column per scene field and result (`pandas.read_csv`).
+    Csv,
+    /// A list of job objects (`pandas.json_normalize`).
+    Json,
+}
+
+/// `sweep export`.
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = ExportFormat::Csv)]
+    pub format: ExportFormat,
+    /// Only the jobs of this sweep.
+    #[arg(long, value_name = "NAME")]
+    pub sweep: Option<String>,
+    #[command(flatten)]
+    pub db: DbArgs,
+}
+
+/// `sweep demo`.
+#[derive(Debug, Args)]
+pub struct DemoArgs {
+    /// The grid file [default: sweeps/quick.json, built into the program].
+    #[arg(long, value_name = "GRID.json")]
+    pub grid: Option<PathBuf>,
+    /// Jobs run at once.
+    #[arg(long, value_name = "K", default_value_t = 2)]
+    pub workers: usize,
+    #[command(flatten)]
+    pub db: DbArgs,
 }
 
 /// `sweep bench`.
@@ -81,9 +211,21 @@ pub struct SimArgs {
     /// Cell edge of the neighbour grid in diameters (≥ 1); chosen for the density if absent.
     #[arg(long)]
     pub cell_size: Option<f64>,
-    /// Comma-separated observables to measure, or `all` (default: all).
+    /// Comma-separated observables to measure, or `all` (default: T, theta, ratio, lambda,
+    /// kurtosis.Cx, kurtosis.Omz, collision_frequency).
     #[arg(long)]
     pub observables: Option<String>,
+    /// Target standard error NAME=VALUE (repeatable): stop at the first synchronisation point
+    /// (every 100 collisions per particle) where all are reached; --collisions is the cap.
+    #[arg(long = "target", value_name = "NAME=VALUE")]
+    pub targets: Vec<String>,
+    /// Peculiar velocities of the velocity distributions: about the imposed profile, or about
+    /// the cell-wise means of Eq. 17 (cells).
+    #[arg(long, default_value = "profile", value_parser = ["profile", "cells"])]
+    pub vdf_reference: String,
+    /// Statistics cells per side (Fig. 2 PDFs and the Eq. 17 means).
+    #[arg(long, default_value_t = 8)]
+    pub stat_cells: usize,
 }
 
 /// Parses μ: a number or `inf`.

@@ -1,9 +1,12 @@
 //! `sweep sim`: one scene from flags, no store, JSON on stdout.
 
+use std::collections::BTreeMap;
 use std::time::Instant;
 
 use anyhow::Result;
-use granular_engine::{Engine, ObservableSet, Report, Scene};
+
+use granular_engine::params::VdfReference;
+use granular_engine::{Engine, ObservableSet, Report, Scene, Status};
 use serde_json::{json, Map, Value};
 
 use crate::args::SimArgs;
@@ -16,6 +19,25 @@ pub fn scene_of(a: &SimArgs) -> Result<Scene, UsageError> {
             ObservableSet::parse_list(list).map_err(|e| UsageError::flag("observables", e))?
         }
         None => Vec::new(),
+    };
+    let mut targets = BTreeMap::new();
+    for t in &a.targets {
+        let (name, value) = t.split_once('=').ok_or_else(|| {
+            UsageError(format!(
+                "invalid value '{t}' for --target: expected NAME=VALUE"
+            ))
+        })?;
+        let v: f64 = value.parse().map_err(|_| {
+            UsageError(format!(
+                "invalid value '{t}' for --target: {value} is not a number"
+            ))
+        })?;
+        targets.insert(name.to_string(), v);
+    }
+    let vdf_reference = if a.vdf_reference == "cells" {
+        VdfReference::Cells
+    } else {
+        VdfReference::Profile
     };
     let scene = Scene {
         n: a.n,
@@ -31,25 +53,17 @@ pub fn scene_of(a: &SimArgs) -> Result<Scene, UsageError> {
         tc: a.tc,
         cell_size: a.cell_size,
         observables,
+        targets,
+        vdf_reference,
+        stat_cells: a.stat_cells,
+        ..Scene::new(a.n, a.phi, a.e, a.beta0, a.mu)
     };
     scene.validate().map_err(UsageError::scene)?;
     Ok(scene)
 }
 
-/// Runs the scene and prints its JSON report.
-pub fn run(a: &SimArgs) -> Result<()> {
-    let scene = scene_of(a)?;
-    let start = Instant::now();
-    let mut engine = Engine::new(&scene).map_err(UsageError::scene)?;
-    engine.run()?;
-    let wall = start.elapsed().as_secs_f64();
-    let out = report_json(&scene, &engine.report(), wall);
-    println!("{}", serde_json::to_string_pretty(&out)?);
-    Ok(())
-}
-
-/// The JSON of a run: scene, run, stats, conservation.
-pub fn report_json(scene: &Scene, r: &Report, wall_s: f64) -> Value {
+/// Every scalar estimate of a report as `{name: {mean, stderr, blocks}}`.
+pub fn stats_json(r: &Report) -> Value {
     let mut stats = Map::new();
     for (name, est) in &r.stats {
         stats.insert(
@@ -57,6 +71,34 @@ pub fn report_json(scene: &Scene, r: &Report, wall_s: f64) -> Value {
             json!({"mean": est.mean, "stderr": est.stderr, "blocks": est.blocks}),
         );
     }
+    Value::Object(stats)
+}
+
+/// Runs the scene and prints its JSON report.
+pub fn run(a: &SimArgs) -> Result<()> {
+    let scene = scene_of(a)?;
+    let start = Instant::now();
+    let mut engine = Engine::new(&scene).map_err(UsageError::scene)?;
+    // The error-against-run-time series: every estimate at every synchronisation point.
+    let mut series = Vec::new();
+    while engine.advance()? == Status::Paused {
+        let r = engine.report();
+        series.push(json!({
+            "collisions_per_particle": r.collisions_per_particle,
+            "wall_s": start.elapsed().as_secs_f64(),
+            "stats": stats_json(&r),
+        }));
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let mut out = report_json(&scene, &engine.report(), wall);
+    out["series"] = Value::Array(series);
+    println!("{}", serde_json::to_string_pretty(&out)?);
+    Ok(())
+}
+
+/// The JSON of a run: scene, run, stats, conservation.
+pub fn report_json(scene: &Scene, r: &Report, wall_s: f64) -> Value {
+    let stats = stats_json(r);
     json!({
         "scene": scene,
         "run": {
@@ -72,8 +114,10 @@ pub fn report_json(scene: &Scene, r: &Report, wall_s: f64) -> Value {
             "time": r.time,
             "cells_per_side": r.cells_per_side,
             "counters": r.counters,
+            "stopped_by_target": r.stopped_by_target,
         },
         "stats": stats,
+        "curves": r.curves,
         "conservation": {"energy_drift": r.energy_drift, "momentum_drift": r.momentum_drift},
     })
 }

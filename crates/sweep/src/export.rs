@@ -1,0 +1,192 @@
+//! `sweep export`: every job with its id, hash, sweeps, scene, state, attempts, last error,
+//! progress, wall time and results, for pandas.
+//!
+//! Results are those of done jobs only (the partial statistics of unfinished jobs are not
+//! results). CSV has one row per job: the scene parameters, `observables` and `targets`
+//! (space-separated), and per statistic `X` the columns `X`, `X_stderr` and `X_blocks` (the
+//! diagnostics `steady`, `drift_z`, `tc_fraction` only `X`); an empty cell is a missing
+//! value. JSON is a list of job objects with the scene as stored and `results` keyed by
+//! statistic. Curves (VDFs, g(r), …) are not exported here.
+
+use std::collections::{BTreeMap, HashMap};
+use std::io::Write;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use granular_engine::Observable;
+use granular_store::{JobId, JobState, Scalar, StoreError};
+use serde_json::{json, Map, Value};
+
+use crate::args::{ExportArgs, ExportFormat};
+use crate::db;
+use crate::error::UsageError;
+use crate::outcome::{self, DIAGNOSTICS, RUN_CURVE};
+use crate::scene::{param_names, params, parse_stored};
+use crate::table::{csv_line, csv_num, json_num};
+
+/// `sweep export`.
+pub fn run(args: &ExportArgs) -> Result<ExitCode> {
+    let store = db::open_existing(&args.db.db)?;
+    let jobs = match store.jobs(args.sweep.as_deref()) {
+        Err(StoreError::UnknownSweep(name)) => {
+            let names: Vec<String> = store.sweeps()?.into_iter().map(|s| s.name).collect();
+            return Err(UsageError::flag(
+                "sweep",
+                format!("no sweep named \"{name}\" (known: {})", names.join(", ")),
+            )
+            .into());
+        }
+        other => other?,
+    };
+    let mut sweeps: HashMap<JobId, Vec<String>> = HashMap::new();
+    for s in store.sweeps()? {
+        for j in store.jobs(Some(&s.name))? {
+            sweeps.entry(j.id).or_default().push(s.name.clone());
+        }
+    }
+    let mut results: HashMap<JobId, Vec<Scalar>> = HashMap::new();
+    for row in store.scalars(args.sweep.as_deref())? {
+        results.entry(row.job).or_default().push(row.scalar);
+    }
+    let mut reasons: HashMap<JobId, String> = HashMap::new();
+    for j in jobs.iter().filter(|j| j.state == JobState::Done) {
+        let run = store
+            .curves(j.id)?
+            .into_iter()
+            .find(|c| c.name == RUN_CURVE);
+        if let Some(reason) = run.and_then(|c| outcome::steady_reason(&c.payload)) {
+            reasons.insert(j.id, reason);
+        }
+    }
+
+    let mut out = String::new();
+    match args.format {
+        ExportFormat::Csv => {
+            let names = stat_names(results.values().flatten().map(|s| s.name.as_str()));
+            let mut header: Vec<String> = ["id", "hash", "sweeps"].map(String::from).to_vec();
+            let names_p = param_names();
+            header.extend(names_p.iter().cloned());
+            for h in [
+                "observables",
+                "targets",
+                "state",
+                "attempts",
+                "last_error",
+                "progress",
+                "wall_s",
+            ] {
+                header.push(h.to_string());
+            }
+            header.push("steady_reason".to_string());
+            for name in &names {
+                header.push(name.clone());
+                if !DIAGNOSTICS.contains(&name.as_str()) {
+                    header.push(format!("{name}_stderr"));
+                    header.push(format!("{name}_blocks"));
+                }
+            }
+            out.push_str(&csv_line(&header));
+            out.push('\n');
+            for j in &jobs {
+                let scene = parse_stored(&j.scene).ok();
+                let mut row = vec![
+                    j.id.to_string(),
+                    j.hash.clone(),
+                    sweeps.get(&j.id).map_or(String::new(), |s| s.join(";")),
+                ];
+                let p = scene.as_ref().map(params).unwrap_or_default();
+                for name in &names_p {
+                    row.push(p.get(name).map_or(String::new(), |v| v.csv()));
+                }
+                let observables: Vec<String> = scene.as_ref().map_or(Vec::new(), |s| {
+                    s.observables.iter().map(|o| o.name()).collect()
+                });
+                row.push(observables.join(" "));
+                let targets: Vec<String> = scene.as_ref().map_or(Vec::new(), |s| {
+                    s.targets.iter().map(|(k, v)| format!("{k}={v}")).collect()
+                });
+                row.push(targets.join(" "));
+                row.push(j.state.to_string());
+                row.push(j.attempts.to_string());
+                row.push(j.last_error.clone().unwrap_or_default());
+                row.push(csv_num(j.progress));
+                row.push(csv_num(j.wall_s));
+                row.push(reasons.get(&j.id).cloned().unwrap_or_default());
+                let mine = results.get(&j.id);
+                for name in &names {
+                    let s = mine.and_then(|r| r.iter().find(|s| &s.name == name));
+                    row.push(s.map_or(String::new(), |s| csv_num(s.mean)));
+                    if !DIAGNOSTICS.contains(&name.as_str()) {
+                        row.push(s.map_or(String::new(), |s| csv_num(s.stderr)));
+                        row.push(s.map_or(String::new(), |s| s.blocks.to_string()));
+                    }
+                }
+                out.push_str(&csv_line(&row));
+                out.push('\n');
+            }
+        }
+        ExportFormat::Json => {
+            let list: Vec<Value> = jobs
+                .iter()
+                .map(|j| {
+                    let scene = serde_json::from_str::<Value>(&j.scene).unwrap_or(Value::Null);
+                    let res: Map<String, Value> = results
+                        .get(&j.id)
+                        .into_iter()
+                        .flatten()
+                        .map(|s| {
+                            let v = json!({
+                                "mean": json_num(s.mean),
+                                "stderr": json_num(s.stderr),
+                                "blocks": s.blocks,
+                                "collisions_per_particle": s.collisions_per_particle,
+                                "wall_s": s.wall_s,
+                            });
+                            (s.name.clone(), v)
+                        })
+                        .collect();
+                    json!({
+                        "id": j.id,
+                        "hash": j.hash,
+                        "sweeps": sweeps.get(&j.id).cloned().unwrap_or_default(),
+                        "scene": scene,
+                        "state": j.state,
+                        "attempts": j.attempts,
+                        "last_error": j.last_error,
+                        "progress": j.progress,
+                        "wall_s": j.wall_s,
+                        "steady_reason": reasons.get(&j.id),
+                        "results": res,
+                    })
+                })
+                .collect();
+            out = serde_json::to_string_pretty(&list)?;
+            out.push('\n');
+        }
+    }
+    std::io::stdout().write_all(out.as_bytes())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Statistic names in a stable order: observables, diagnostics, then any other.
+fn stat_names<'a>(names: impl Iterator<Item = &'a str>) -> Vec<String> {
+    let order: Vec<String> = Observable::names()
+        .into_iter()
+        .chain(DIAGNOSTICS.iter().map(|d| d.to_string()))
+        .collect();
+    let rank = |n: &str| order.iter().position(|k| k == n).unwrap_or(usize::MAX);
+    let set: BTreeMap<(usize, String), ()> =
+        names.map(|n| ((rank(n), n.to_string()), ())).collect();
+    set.into_keys().map(|(_, n)| n).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn statistics_come_in_a_stable_order() {
+        let names = stat_names(["zeta", "steady", "lambda", "T", "lambda"].into_iter());
+        assert_eq!(names, ["T", "lambda", "steady", "zeta"]);
+    }
+}

@@ -1,0 +1,496 @@
+//! The grid file (`sweeps/*.json`) as written: its keys and structure read and checked, each
+//! error naming its place in the file (`base.phi`, `grid.mu[2]`, `targets.lambda`). Value
+//! types and ranges, and how the grid expands into jobs, are checked in [`crate::plan`].
+//!
+//! ```json
+//! {"version": 1, "name": "quick", "description": "optional text",
+//!  "base": {"n": 500, "phi": 0.01, "beta0": 0, "collisions": 1000, "discard": 300},
+//!  "grid": {"e": [0.7, 0.9], "mu": [0.01, 0.1, 1, "inf"]},
+//!  "replicas": 1, "seed": 1, "observables": ["T", "theta", "lambda"],
+//!  "targets": {"lambda": 0.001}}
+//! ```
+//!
+//! The scene fields are those of the engine's `Scene` (read from its serialisation, so a
+//! field the engine adds is accepted without a change here). `seed` is set at the top level
+//! only (replica `r` runs with `seed + r`); `observables` and `targets` at the top level or in
+//! `base`, never as grid lists.
+
+use granular_engine::{Observable, ObservableSet, Scene};
+use serde_json::{Map, Value};
+
+/// The grid-file version this program reads.
+pub const VERSION: u64 = 1;
+
+/// Keys of the top level of a grid file.
+const TOP_KEYS: &[&str] = &[
+    "version",
+    "name",
+    "description",
+    "base",
+    "grid",
+    "replicas",
+    "seed",
+    "observables",
+    "targets",
+];
+
+/// Scene fields that are set once for the whole sweep, never as grid lists.
+const NOT_LISTS: &[&str] = &["seed", "observables", "targets"];
+
+/// One value of one scene field, with where it was written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Entry {
+    /// The scene field.
+    pub field: String,
+    /// Its value as written (observables and targets as checked lists and maps).
+    pub value: Value,
+    /// Where it is in the file, e.g. `grid.mu[2]`.
+    pub path: String,
+}
+
+impl Entry {
+    /// The value as written, shortened if long.
+    pub fn shown(&self) -> String {
+        shown(&self.value)
+    }
+}
+
+/// A grid file, structurally checked.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RawGrid {
+    /// The sweep's name.
+    pub name: String,
+    /// Single values: `base`, and the top-level `observables` and `targets`.
+    pub base: Vec<Entry>,
+    /// The lists of `grid`, by field name (alphabetical: the first varies slowest).
+    pub axes: Vec<Vec<Entry>>,
+    /// Replicas per point (default 1).
+    pub replicas: u64,
+    /// Seed of replica 0 (default 1).
+    pub seed: u64,
+}
+
+/// The engine's scene fields with placeholder values: the scene of `Scene::new` as JSON.
+pub fn scene_template() -> Map<String, Value> {
+    match serde_json::to_value(Scene::new(2, 0.01, 1.0, -1.0, 0.0)) {
+        Ok(Value::Object(map)) => map,
+        _ => Map::new(),
+    }
+}
+
+/// The scene fields without a default: those a grid must give (and `seed`, which it gives
+/// at the top level).
+pub fn required_fields() -> Vec<String> {
+    let template = scene_template();
+    template
+        .keys()
+        .filter(|k| {
+            let mut obj = template.clone();
+            obj.remove(*k);
+            serde_json::from_value::<Scene>(Value::Object(obj)).is_err()
+        })
+        .cloned()
+        .collect()
+}
+
+/// Reads a grid file's text; the error says where and what is wrong.
+pub fn parse(text: &str) -> Result<RawGrid, String> {
+    let value: Value = serde_json::from_str(text).map_err(|e| format!("not valid JSON: {e}"))?;
+    let Value::Object(top) = value else {
+        return Err(format!(
+            "expected a JSON object with \"version\", \"name\", \"base\" and \"grid\", got {}",
+            shown(&value)
+        ));
+    };
+    if let Some(key) = top.keys().find(|k| !TOP_KEYS.contains(&k.as_str())) {
+        return Err(format!(
+            "{key}: unknown field (known: {})",
+            TOP_KEYS.join(", ")
+        ));
+    }
+    match top.get("version") {
+        None => {
+            return Err(format!(
+                "version: missing; this program reads grid files of version {VERSION} \
+                 (add \"version\": {VERSION})"
+            ))
+        }
+        Some(v) if v.as_u64() == Some(VERSION) => {}
+        Some(v) => return Err(format!("version: expected {VERSION}, got {}", shown(v))),
+    }
+    let name = match top.get("name") {
+        None => return Err("name: missing; name the sweep, e.g. \"name\": \"fig6\"".into()),
+        Some(Value::String(s)) if !s.trim().is_empty() && !s.contains(char::is_control) => {
+            s.clone()
+        }
+        Some(v) => {
+            return Err(format!(
+                "name: expected a non-empty string on one line, got {}",
+                shown(v)
+            ))
+        }
+    };
+    match top.get("description") {
+        None | Some(Value::String(_)) => {}
+        Some(v) => return Err(format!("description: expected a string, got {}", shown(v))),
+    }
+    let fields = scene_template();
+    let base_map = object(&top, "base")?;
+    let grid_map = object(&top, "grid")?;
+    let known = |key: &str, path: &str| -> Result<(), String> {
+        if key == "seed" {
+            return Err(format!(
+                "{path}: set the seed at the top level (\"seed\"); replica r of every point \
+                 runs with seed + r"
+            ));
+        }
+        if fields.contains_key(key) {
+            return Ok(());
+        }
+        let names: Vec<&str> = fields
+            .keys()
+            .map(String::as_str)
+            .filter(|k| *k != "seed")
+            .collect();
+        Err(format!(
+            "{path}: unknown scene field (known: {})",
+            names.join(", ")
+        ))
+    };
+
+    let mut base = Vec::new();
+    for (key, v) in &base_map {
+        let path = format!("base.{key}");
+        known(key, &path)?;
+        let value = match key.as_str() {
+            "observables" => observables(v, &path)?,
+            "targets" => targets(v, &path)?,
+            _ => v.clone(),
+        };
+        base.push(Entry {
+            field: key.clone(),
+            value,
+            path,
+        });
+    }
+    for key in ["observables", "targets"] {
+        let Some(v) = top.get(key) else { continue };
+        if base_map.contains_key(key) {
+            return Err(format!(
+                "{key}: also set in base.{key}; give it in one place"
+            ));
+        }
+        let value = if key == "observables" {
+            observables(v, key)?
+        } else {
+            targets(v, key)?
+        };
+        base.push(Entry {
+            field: key.to_string(),
+            value,
+            path: key.to_string(),
+        });
+    }
+
+    let mut axes = Vec::new();
+    for (key, v) in &grid_map {
+        let path = format!("grid.{key}");
+        known(key, &path)?;
+        if NOT_LISTS.contains(&key.as_str()) {
+            return Err(format!(
+                "{path}: cannot be a grid list; give it once, at the top level or in base"
+            ));
+        }
+        if base_map.contains_key(key) {
+            return Err(format!(
+                "{path}: also set in base.{key}; give it in one place"
+            ));
+        }
+        let list = match v {
+            Value::Array(list) if !list.is_empty() => list,
+            _ => {
+                return Err(format!(
+                    "{path}: expected a non-empty list of values, got {}",
+                    shown(v)
+                ))
+            }
+        };
+        let mut axis: Vec<Entry> = Vec::with_capacity(list.len());
+        for (i, item) in list.iter().enumerate() {
+            let e = Entry {
+                field: key.clone(),
+                value: item.clone(),
+                path: format!("{path}[{i}]"),
+            };
+            if let Some(prev) = axis.iter().find(|p| same(&p.value, &e.value)) {
+                return Err(format!(
+                    "{}: {} repeats {}; give each value once",
+                    e.path,
+                    e.shown(),
+                    prev.path
+                ));
+            }
+            axis.push(e);
+        }
+        axes.push(axis);
+    }
+
+    let replicas = match top.get("replicas") {
+        None => 1,
+        Some(v) => match v.as_u64() {
+            Some(r) if r >= 1 => r,
+            _ => {
+                return Err(format!(
+                    "replicas: expected an integer ≥ 1, got {}",
+                    shown(v)
+                ))
+            }
+        },
+    };
+    let seed = match top.get("seed") {
+        None => 1,
+        Some(v) => v
+            .as_u64()
+            .ok_or_else(|| format!("seed: expected an integer in [0, 2^64), got {}", shown(v)))?,
+    };
+    Ok(RawGrid {
+        name,
+        base,
+        axes,
+        replicas,
+        seed,
+    })
+}
+
+/// Equal values, numbers compared as numbers (`1` and `1.0` are the same).
+fn same(a: &Value, b: &Value) -> bool {
+    match (a.as_f64(), b.as_f64()) {
+        (Some(x), Some(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+/// The object at `key` of the top level (an absent one is empty).
+fn object(top: &Map<String, Value>, key: &str) -> Result<Map<String, Value>, String> {
+    match top.get(key) {
+        None => Ok(Map::new()),
+        Some(Value::Object(m)) => Ok(m.clone()),
+        Some(v) => Err(format!(
+            "{key}: expected an object of scene fields, got {}",
+            shown(v)
+        )),
+    }
+}
+
+/// A list of observable names, or `"all"`, as the list of their canonical names.
+fn observables(v: &Value, path: &str) -> Result<Value, String> {
+    let known = || Observable::names().join(", ");
+    let list = match v {
+        Value::String(s) if s == "all" => std::slice::from_ref(v),
+        Value::Array(list) if !list.is_empty() => list.as_slice(),
+        _ => {
+            return Err(format!(
+                "{path}: expected a non-empty list of observable names or \"all\", got {}",
+                shown(v)
+            ))
+        }
+    };
+    let mut out = Vec::new();
+    for (i, item) in list.iter().enumerate() {
+        let at = if matches!(v, Value::Array(_)) {
+            format!("{path}[{i}]")
+        } else {
+            path.into()
+        };
+        let Value::String(name) = item else {
+            return Err(format!(
+                "{at}: expected an observable name, got {}",
+                shown(item)
+            ));
+        };
+        let parsed = ObservableSet::parse_list(name)
+            .ok()
+            .filter(|p| !p.is_empty() && !name.contains(','))
+            .ok_or_else(|| {
+                format!(
+                    "{at}: unknown observable \"{name}\" (known: {}, all)",
+                    known()
+                )
+            })?;
+        out.extend(parsed.into_iter().map(|o| Value::String(o.name())));
+    }
+    Ok(Value::Array(out))
+}
+
+/// `targets`: scalar observable name → target standard error > 0.
+fn targets(v: &Value, path: &str) -> Result<Value, String> {
+    let Value::Object(map) = v else {
+        return Err(format!(
+            "{path}: expected an object of observable → target standard error, got {}",
+            shown(v)
+        ));
+    };
+    for (name, t) in map {
+        let scalars: Vec<String> = Observable::all()
+            .into_iter()
+            .filter(|o| !o.is_curve())
+            .map(Observable::name)
+            .collect();
+        if !scalars.contains(name) {
+            return Err(format!(
+                "{path}.{name}: not a scalar observable (known: {})",
+                scalars.join(", ")
+            ));
+        }
+        if !matches!(t.as_f64(), Some(x) if x > 0.0) {
+            return Err(format!(
+                "{path}.{name}: expected a standard error > 0, got {}",
+                shown(t)
+            ));
+        }
+    }
+    Ok(v.clone())
+}
+
+/// A JSON value as written, shortened if long.
+pub fn shown(v: &Value) -> String {
+    let s = v.to_string();
+    if s.chars().count() > 40 {
+        let head: String = s.chars().take(37).collect();
+        format!("{head}...")
+    } else {
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(body: &str) -> Result<RawGrid, String> {
+        parse(&format!(r#"{{"version": 1, "name": "t", {body}}}"#))
+    }
+
+    #[test]
+    fn a_full_grid_reads_every_key() {
+        let g = grid(
+            r#""base": {"n": 100, "phi": 0.01, "cell_size": null, "observables": ["T"]},
+               "grid": {"mu": [0.1, "inf"], "e": [0.9]}, "replicas": 2, "seed": 7,
+               "targets": {"T": 0.5}, "description": "x""#,
+        )
+        .unwrap();
+        assert_eq!(g.name, "t");
+        let fields: Vec<&str> = g.base.iter().map(|e| e.field.as_str()).collect();
+        assert_eq!(fields, ["cell_size", "n", "observables", "phi", "targets"]);
+        assert_eq!(g.axes.len(), 2);
+        assert_eq!(g.axes[0][0].field, "e", "axes in alphabetical order");
+        assert_eq!(g.axes[1][1].value, Value::String("inf".into()));
+        assert_eq!(g.axes[1][1].path, "grid.mu[1]");
+        assert_eq!((g.replicas, g.seed), (2, 7));
+    }
+
+    #[test]
+    fn defaults_apply_when_keys_are_absent() {
+        let g = grid(r#""base": {"n": 100}"#).unwrap();
+        assert_eq!((g.replicas, g.seed), (1, 1));
+        assert!(g.axes.is_empty());
+    }
+
+    #[test]
+    fn observables_are_spelled_out() {
+        let g = grid(r#""observables": "all""#).unwrap();
+        let Value::Array(list) = &g.base[0].value else {
+            panic!("a list")
+        };
+        assert_eq!(list.len(), Observable::all().len());
+    }
+
+    #[test]
+    fn errors_name_the_place() {
+        let cases = [
+            (
+                r#""grid": {"foo": [1]}"#,
+                "grid.foo: unknown scene field (known: ",
+            ),
+            (
+                r#""grid": {"e": 0.9}"#,
+                "grid.e: expected a non-empty list of values, got 0.9",
+            ),
+            (
+                r#""grid": {"e": [1, 1.0]}"#,
+                "grid.e[1]: 1.0 repeats grid.e[0]; give each value once",
+            ),
+            (
+                r#""base": {"e": 1}, "grid": {"e": [0.9]}"#,
+                "grid.e: also set in base.e",
+            ),
+            (
+                r#""base": {"seed": 3}"#,
+                "base.seed: set the seed at the top level",
+            ),
+            (
+                r#""grid": {"observables": [["T"]]}"#,
+                "grid.observables: cannot be a grid list",
+            ),
+            (
+                r#""replicas": 0"#,
+                "replicas: expected an integer ≥ 1, got 0",
+            ),
+            (
+                r#""observables": ["T", "x"]"#,
+                "observables[1]: unknown observable \"x\"",
+            ),
+            (
+                r#""targets": {"T": -1}"#,
+                "targets.T: expected a standard error > 0, got -1",
+            ),
+            (
+                r#""targets": {"vdf": 1}"#,
+                "targets.vdf: not a scalar observable",
+            ),
+            (r#""extra": 1"#, "extra: unknown field"),
+        ];
+        for (body, want) in cases {
+            let err = grid(body).unwrap_err();
+            assert!(
+                err.starts_with(want),
+                "{body}\n  got:  {err}\n  want: {want}"
+            );
+        }
+        assert!(parse("[1]")
+            .unwrap_err()
+            .starts_with("expected a JSON object"));
+        assert!(parse("{").unwrap_err().starts_with("not valid JSON"));
+        assert!(parse(r#"{"name": "x"}"#)
+            .unwrap_err()
+            .starts_with("version: missing"));
+        assert_eq!(
+            parse(r#"{"version": 2, "name": "x"}"#).unwrap_err(),
+            "version: expected 1, got 2"
+        );
+    }
+
+    #[test]
+    fn the_fields_without_defaults_are_required() {
+        let r = required_fields();
+        for f in [
+            "n",
+            "phi",
+            "e",
+            "beta0",
+            "mu",
+            "collisions",
+            "discard",
+            "seed",
+        ] {
+            assert!(r.iter().any(|x| x == f), "{f} in {r:?}");
+        }
+        assert!(!r.iter().any(|x| x == "shear" || x == "cell_size"), "{r:?}");
+    }
+
+    #[test]
+    fn long_values_are_shortened() {
+        let v: Value = serde_json::from_str(&format!("\"{}\"", "x".repeat(100))).unwrap();
+        assert_eq!(shown(&v).chars().count(), 40);
+    }
+}

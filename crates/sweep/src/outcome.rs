@@ -1,0 +1,158 @@
+//! What a job writes to the store, from the engine's [`Report`]: one scalar per scalar
+//! observable, the diagnostic scalars, one series row per scalar observable per
+//! synchronisation point, the engine's curves (VDFs, profiles, g(r), … as JSON), and the
+//! `run` curve with the rest of the report.
+//!
+//! The store has no result metadata, so the steady-state flag is the scalar `steady` (1 or
+//! 0, no error bar), next to `drift_z` (the engine's half-run drift statistic, NaN when it
+//! could not be computed) and `tc_fraction` (share of collisions made elastic by the TC
+//! model).
+
+use granular_engine::{Engine, Report};
+use granular_store::{Curve, Scalar, SeriesPoint};
+use serde_json::json;
+
+/// Name of the curve holding the run information (steady reason, counters, conservation).
+pub const RUN_CURVE: &str = "run";
+
+/// Scalars written besides the observables.
+pub const DIAGNOSTICS: &[&str] = &["steady", "drift_z", "tc_fraction"];
+
+/// Every scalar of a report: the observables, then [`DIAGNOSTICS`] (unless the engine
+/// measured a statistic of the same name).
+pub fn scalars(report: &Report, wall_s: f64) -> Vec<Scalar> {
+    let cpp = report.collisions_per_particle;
+    let mut out: Vec<Scalar> = report
+        .stats
+        .iter()
+        .map(|(name, est)| Scalar {
+            name: name.clone(),
+            mean: est.mean,
+            stderr: est.stderr,
+            blocks: u32::try_from(est.blocks).unwrap_or(u32::MAX),
+            collisions_per_particle: cpp,
+            wall_s,
+        })
+        .collect();
+    let collisions = report.collisions.max(1) as f64;
+    let diagnostics = [
+        f64::from(u8::from(report.steady)),
+        report.drift_z.unwrap_or(f64::NAN),
+        report.counters.tc_collisions as f64 / collisions,
+    ];
+    for (name, value) in DIAGNOSTICS.iter().zip(diagnostics) {
+        if report.stats.iter().any(|(n, _)| n == name) {
+            continue;
+        }
+        out.push(Scalar {
+            name: (*name).to_string(),
+            mean: value,
+            stderr: f64::NAN,
+            blocks: 0,
+            collisions_per_particle: cpp,
+            wall_s,
+        });
+    }
+    out
+}
+
+/// The series rows of one point of the run: each scalar observable's running estimate, as
+/// in [`Report::stats`] but without computing the rest of the report.
+pub fn series(engine: &Engine, idx: u32, wall_s: f64) -> Vec<SeriesPoint> {
+    let cpp = engine.collisions_per_particle();
+    engine
+        .scene()
+        .observable_set()
+        .iter()
+        .filter(|o| !o.is_curve())
+        .map(|o| {
+            let est = engine.estimate(o);
+            SeriesPoint {
+                name: o.name(),
+                idx,
+                collisions_per_particle: cpp,
+                wall_s,
+                mean: est.mean,
+                stderr: est.stderr,
+            }
+        })
+        .collect()
+}
+
+/// The engine's curves, then the `run` curve.
+pub fn curves(report: &Report) -> Vec<Curve> {
+    let mut out: Vec<Curve> = report
+        .curves
+        .iter()
+        .filter(|(name, _)| name.as_str() != RUN_CURVE)
+        .map(|(name, curve)| Curve {
+            name: name.clone(),
+            payload: serde_json::to_string(curve).unwrap_or_else(|_| "null".into()),
+        })
+        .collect();
+    out.push(run_curve(report));
+    out
+}
+
+/// The `run` curve: what the report says beyond the scalars and curves.
+pub fn run_curve(report: &Report) -> Curve {
+    let payload = json!({
+        "steady": report.steady,
+        "steady_reason": report.steady_reason,
+        "stopped_by_target": report.stopped_by_target,
+        "drift_z": report.drift_z,
+        "collisions": report.collisions,
+        "events": report.events,
+        "time": report.time,
+        "cells_per_side": report.cells_per_side,
+        "counters": report.counters,
+        "energy_drift": report.energy_drift,
+        "momentum_drift": report.momentum_drift,
+    });
+    Curve {
+        name: RUN_CURVE.to_string(),
+        payload: payload.to_string(),
+    }
+}
+
+/// The `steady_reason` of a `run` curve payload, if the run was not steady.
+pub fn steady_reason(payload: &str) -> Option<String> {
+    let v: serde_json::Value = serde_json::from_str(payload).ok()?;
+    v.get("steady_reason")?.as_str().map(str::to_string)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use granular_engine::Scene;
+
+    #[test]
+    fn a_report_becomes_scalars_series_and_a_run_curve() {
+        let mut scene = Scene::new(64, 0.05, 0.9, 0.0, 0.5);
+        scene.collisions = 300.0;
+        scene.discard = 50.0;
+        let mut engine = Engine::new(&scene).unwrap();
+        engine.run().unwrap();
+        let report = engine.report();
+        let s = scalars(&report, 1.5);
+        assert_eq!(s.len(), report.stats.len() + DIAGNOSTICS.len());
+        let steady = s.iter().find(|x| x.name == "steady").unwrap();
+        assert_eq!(steady.mean, if report.steady { 1.0 } else { 0.0 });
+        assert!(s
+            .iter()
+            .all(|x| x.wall_s == 1.5 && x.collisions_per_particle == 300.0));
+        let rows = series(&engine, 3, 1.5);
+        assert_eq!(rows.len(), report.stats.len());
+        for (row, (name, est)) in rows.iter().zip(&report.stats) {
+            assert_eq!((&row.name, row.idx), (name, 3));
+            assert_eq!(
+                (row.mean.to_bits(), row.stderr.to_bits()),
+                (est.mean.to_bits(), est.stderr.to_bits())
+            );
+        }
+        let all = curves(&report);
+        assert_eq!(all.len(), report.curves.len() + 1);
+        let run = all.iter().find(|c| c.name == RUN_CURVE).unwrap();
+        assert_eq!(steady_reason(&run.payload), report.steady_reason);
+    }
+}

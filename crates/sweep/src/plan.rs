@@ -1,0 +1,295 @@
+//! `sweep plan GRID.json`: the checked, expanded form of a grid file, and storing it.
+//!
+//! Expansion: every combination of the `grid` lists (the Cartesian product, fields in
+//! alphabetical order, the last varying fastest) on top of `base` and the engine's defaults,
+//! times `replicas`. Replica `r` of every point runs with seed `seed + r` (mod 2^64): the
+//! seed depends on the grid seed and the replica only, never on the point, so reordering or
+//! extending the lists changes no existing job, and a sweep with more replicas of the same
+//! seed reuses the jobs it shares with one with fewer. Jobs are ordered replica-major (all
+//! points of replica 0 first), so a first pass over the whole grid finishes early.
+//!
+//! Checks, each error naming the place in the file: the structure (in [`crate::grid`]), the
+//! type of every value, every value against the engine's ranges on a reference scene (base
+//! plus the first value of each list), then every point as a whole (e.g. `discard <
+//! collisions` across two lists).
+
+use std::io::Write;
+use std::path::Path;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use granular_engine::{Scene, SceneError};
+use granular_store::JobState;
+use serde_json::{Map, Value};
+
+use crate::args::PlanArgs;
+use crate::cost::{self, fmt_count, fmt_duration};
+use crate::db;
+use crate::error::UsageError;
+use crate::grid::{self, scene_template, Entry, RawGrid};
+use crate::scene::{canonical_json, canonicalise, label, parse_stored, scene_hash};
+
+/// One job of a plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlannedJob {
+    /// The canonical scene.
+    pub scene: Scene,
+    /// Its canonical JSON.
+    pub json: String,
+    /// Its identity.
+    pub hash: String,
+}
+
+/// A grid file, checked and expanded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The sweep's name.
+    pub name: String,
+    /// Number of grid points (combinations of the lists).
+    pub points: usize,
+    /// Replicas per point.
+    pub replicas: u64,
+    /// The jobs, replica-major.
+    pub jobs: Vec<PlannedJob>,
+}
+
+/// Checks and expands a structurally checked grid.
+pub fn expand(raw: &RawGrid) -> Result<Plan, String> {
+    let template = scene_template();
+    let given = |field: &str| {
+        raw.base.iter().any(|e| e.field == field) || raw.axes.iter().any(|a| a[0].field == field)
+    };
+    for field in grid::required_fields() {
+        if field != "seed" && !given(&field) {
+            return Err(format!(
+                "{field}: missing; give it in \"base\" or as a list in \"grid\""
+            ));
+        }
+    }
+    for e in raw.base.iter().chain(raw.axes.iter().flatten()) {
+        check_type(&template, e)?;
+    }
+    let mut reference = template;
+    reference.insert("seed".into(), Value::from(raw.seed));
+    let firsts: Vec<&Entry> = raw
+        .base
+        .iter()
+        .chain(raw.axes.iter().map(|a| &a[0]))
+        .collect();
+    for e in &firsts {
+        reference.insert(e.field.clone(), e.value.clone());
+    }
+    let scene = to_scene(&reference)?;
+    if let Err(err) = scene.validate() {
+        return Err(at_entry(&err, &firsts).unwrap_or_else(|| err.to_string()));
+    }
+    for e in raw.axes.iter().flat_map(|a| &a[1..]) {
+        let mut obj = reference.clone();
+        obj.insert(e.field.clone(), e.value.clone());
+        if let Err(err) = to_scene(&obj)?.validate() {
+            if let Some(msg) = at_entry(&err, &[e]) {
+                return Err(msg);
+            }
+        }
+    }
+
+    // (scene object, the list values that made it)
+    let mut points: Vec<(Map<String, Value>, Vec<String>)> = vec![(reference, Vec::new())];
+    for axis in &raw.axes {
+        let mut next = Vec::with_capacity(points.len() * axis.len());
+        for (obj, names) in &points {
+            for e in axis {
+                let mut obj = obj.clone();
+                obj.insert(e.field.clone(), e.value.clone());
+                let mut names = names.clone();
+                names.push(format!("{}={}", e.field, e.shown()));
+                next.push((obj, names));
+            }
+        }
+        points = next;
+    }
+    let mut scenes = Vec::with_capacity(points.len());
+    for (obj, names) in &points {
+        let scene = to_scene(obj)?;
+        if let Err(err) = scene.validate() {
+            return Err(format!("grid point ({}): {err}", names.join(" ")));
+        }
+        scenes.push(scene);
+    }
+    let mut jobs = Vec::with_capacity(scenes.len() * raw.replicas as usize);
+    for r in 0..raw.replicas {
+        for p in &scenes {
+            let mut scene = p.clone();
+            scene.seed = raw.seed.wrapping_add(r);
+            canonicalise(&mut scene);
+            let json = canonical_json(&scene);
+            let hash = scene_hash(&json);
+            jobs.push(PlannedJob { scene, json, hash });
+        }
+    }
+    Ok(Plan {
+        name: raw.name.clone(),
+        points: scenes.len(),
+        replicas: raw.replicas,
+        jobs,
+    })
+}
+
+/// Checks the type of one value by building a scene with it.
+fn check_type(template: &Map<String, Value>, e: &Entry) -> Result<(), String> {
+    let mut obj = template.clone();
+    obj.insert(e.field.clone(), e.value.clone());
+    let Err(err) = serde_json::from_value::<Scene>(Value::Object(obj)) else {
+        return Ok(());
+    };
+    let expected = match (e.field.as_str(), template.get(&e.field)) {
+        ("n", _) => "an integer ≥ 2",
+        ("mu", _) => "a number ≥ 0 or \"inf\"",
+        (_, Some(Value::Number(n))) if n.is_u64() => "an integer",
+        (_, Some(Value::Number(_))) => "a number",
+        (_, Some(Value::Null)) => "a number, or null for the engine's choice",
+        _ => return Err(format!("{}: {err}", e.path)),
+    };
+    Err(format!(
+        "{}: expected {expected}, got {}",
+        e.path,
+        e.shown()
+    ))
+}
+
+/// The scene of a JSON object, with `-0.0` made `0.0` (the same point, one job).
+fn to_scene(obj: &Map<String, Value>) -> Result<Scene, String> {
+    let mut v = Value::Object(obj.clone());
+    positive_zero(&mut v);
+    serde_json::from_value(v).map_err(|e| format!("cannot build the scene: {e}"))
+}
+
+fn positive_zero(v: &mut Value) {
+    match v {
+        Value::Number(n) if n.as_f64() == Some(0.0) && n.is_f64() => *v = Value::from(0.0),
+        Value::Array(list) => list.iter_mut().for_each(positive_zero),
+        Value::Object(map) => map.values_mut().for_each(positive_zero),
+        _ => {}
+    }
+}
+
+/// The engine's range error, placed at the entry that set the offending field, if one did.
+fn at_entry(err: &SceneError, entries: &[&Entry]) -> Option<String> {
+    let SceneError::OutOfRange {
+        field, expected, ..
+    } = err
+    else {
+        return None;
+    };
+    let e = entries.iter().find(|e| e.field == *field)?;
+    let expected = if *field == "mu" {
+        "a number ≥ 0 or \"inf\""
+    } else {
+        expected
+    };
+    Some(format!(
+        "{}: expected {expected}, got {}",
+        e.path,
+        e.shown()
+    ))
+}
+
+/// Reads, checks and expands a grid file; errors are usage errors naming the file.
+pub fn read(path: &Path) -> Result<(String, Plan), UsageError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| UsageError(format!("{}: cannot read: {e}", path.display())))?;
+    let plan = parse(&path.display().to_string(), &text)?;
+    Ok((text, plan))
+}
+
+/// Checks and expands the text of a grid file; errors are usage errors naming `origin`.
+pub fn parse(origin: &str, text: &str) -> Result<Plan, UsageError> {
+    let named = |msg: String| UsageError(format!("{origin}: {msg}"));
+    let raw = grid::parse(text).map_err(named)?;
+    expand(&raw).map_err(named)
+}
+
+/// `sweep plan`.
+pub fn run(args: &PlanArgs) -> Result<ExitCode> {
+    let (text, plan) = read(&args.grid)?;
+    store(&text, &plan, &args.db.db)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Stores a plan (the sweep with `text`, its grid file, and its jobs) and prints the counts
+/// and the estimate.
+pub fn store(text: &str, plan: &Plan, db: &Path) -> Result<()> {
+    let mut store = db::open_or_create(db)?;
+    let outcome = store
+        .plan_sweep(
+            &plan.name,
+            text,
+            plan.jobs.iter().map(|j| (j.hash.as_str(), j.json.as_str())),
+        )
+        .with_context(|| format!("{}: cannot store the plan", db.display()))?;
+    writeln!(
+        std::io::stdout(),
+        "planned sweep \"{}\" in {}: {} × {} = {} ({} new, {} already in the store)",
+        plan.name,
+        db.display(),
+        plural(plan.points as u64, "point"),
+        plural(plan.replicas, "replica"),
+        plural(plan.jobs.len() as u64, "job"),
+        outcome.new,
+        outcome.existing
+    )?;
+    estimate(&store, plan)
+}
+
+/// Prints what is left to run of the sweep and its estimated CPU time, at the speed of the
+/// store's done jobs or, without any, of a short calibration run.
+fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
+    let left: Vec<(Scene, f64)> = store
+        .jobs(Some(&plan.name))?
+        .iter()
+        .filter(|row| matches!(row.state, JobState::Pending | JobState::Running))
+        .filter_map(|row| {
+            let scene = parse_stored(&row.scene).ok()?;
+            let remaining = (scene.collisions - row.progress).max(0.0) * scene.n as f64 / 2.0;
+            Some((scene, remaining))
+        })
+        .collect();
+    let Some((first, _)) = left.first() else {
+        writeln!(std::io::stdout(), "nothing left to run in this sweep")?;
+        return Ok(());
+    };
+    let work: f64 = left.iter().map(|(_, w)| w).sum();
+    let jobs = plural(left.len() as u64, "job");
+    let speed = match cost::from_done(&store.jobs(None)?) {
+        Some(speed) => Some(speed),
+        None => cost::calibrate(first),
+    };
+    let Some(speed) = speed else {
+        writeln!(
+            std::io::stdout(),
+            "left to run: {jobs}, {} collisions (speed unknown: the calibration run of {} failed)",
+            fmt_count(work),
+            label(first)
+        )?;
+        return Ok(());
+    };
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let cpu = work / speed.collisions_per_s;
+    let parallel = cores.min(left.len());
+    writeln!(
+        std::io::stdout(),
+        "left to run: {jobs}, {} collisions, about {} of CPU time ({} on {cores} cores) \
+         at {} collisions/s {}",
+        fmt_count(work),
+        fmt_duration(cpu),
+        fmt_duration(cpu / parallel as f64),
+        fmt_count(speed.collisions_per_s),
+        speed.source
+    )?;
+    Ok(())
+}
+
+/// `n what` with an `s` unless `n` is 1.
+pub fn plural(n: u64, what: &str) -> String {
+    format!("{n} {what}{}", if n == 1 { "" } else { "s" })
+}

@@ -1,0 +1,414 @@
+//! `sweep query STAT --by PARAM`: STAT ± stderr against PARAM over the done jobs, one series
+//! per combination of the other parameters that vary among them.
+//!
+//! Replicas (jobs that differ only in their seed) are combined: the mean of their means,
+//! with the standard error of that mean from their own errors, `sqrt(Σ stderr_r²) / R`
+//! (independent runs), and the sums of their collisions per particle and wall seconds. A
+//! combined row is steady only if every replica is; the `steady` column says how many were,
+//! so a drifting run is never mixed in silently. Rows are sorted numerically by PARAM with
+//! `inf` last, series by their parameters. The table's header names the parameters that are
+//! the same for every row (those every grid sets, and the others where they differ from the
+//! engine's default); JSON lists them all.
+
+use std::collections::BTreeMap;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use granular_engine::{Observable, Scene};
+use granular_store::{JobId, StoreError};
+use serde_json::{json, Map, Value};
+
+use crate::args::{QueryArgs, QueryFormat};
+use crate::db;
+use crate::error::UsageError;
+use crate::grid::required_fields;
+use crate::outcome::DIAGNOSTICS;
+use crate::scene::{param_names, params, parse_stored, Param};
+use crate::table::{csv_line, csv_num, fmt_sig, json_num, Table};
+
+/// How replicas are combined, for the outputs.
+const COMBINED: &str = "replicas combined: mean of means, stderr = sqrt(sum of stderr^2)/R";
+
+/// The valid statistics: the scalar observables, then the diagnostics.
+fn stats() -> Vec<String> {
+    let mut names: Vec<String> = Observable::all()
+        .into_iter()
+        .filter(|o| !o.is_curve())
+        .map(Observable::name)
+        .collect();
+    for d in DIAGNOSTICS {
+        if !names.iter().any(|n| n == d) {
+            names.push(d.to_string());
+        }
+    }
+    names
+}
+
+/// A parameter name, or an error listing the valid ones.
+fn param_name(flag: &str, name: &str) -> Result<String, UsageError> {
+    let known = param_names();
+    if known.iter().any(|k| k == name) {
+        Ok(name.to_string())
+    } else {
+        let msg = format!("unknown parameter \"{name}\" (known: {})", known.join(", "));
+        Err(UsageError::flag(flag, msg))
+    }
+}
+
+/// A `--where KEY=VALUE` filter.
+fn parse_filter(text: &str) -> Result<(String, Param), UsageError> {
+    let (key, value) = text
+        .split_once('=')
+        .ok_or_else(|| UsageError::flag("where", format!("expected KEY=VALUE, got \"{text}\"")))?;
+    Ok((param_name("where", key.trim())?, Param::parse(value)))
+}
+
+/// One done job's contribution.
+struct Point {
+    params: BTreeMap<String, Param>,
+    mean: f64,
+    stderr: f64,
+    cpp: f64,
+    wall_s: f64,
+    steady: bool,
+}
+
+/// Replicas combined.
+struct Row {
+    key: Vec<Param>,
+    x: Param,
+    mean: f64,
+    stderr: f64,
+    replicas: usize,
+    steady: usize,
+    cpp: f64,
+    wall_s: f64,
+}
+
+fn order_all(a: &[Param], b: &[Param]) -> std::cmp::Ordering {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| x.order(y))
+        .find(|o| o.is_ne())
+        .unwrap_or(std::cmp::Ordering::Equal)
+}
+
+/// `sweep query`.
+pub fn run(args: &QueryArgs) -> Result<ExitCode> {
+    let known = stats();
+    if !known.contains(&args.stat) {
+        return Err(UsageError(format!(
+            "unknown statistic \"{}\" (known: {})",
+            args.stat,
+            known.join(", ")
+        ))
+        .into());
+    }
+    let by = param_name("by", &args.by)?;
+    let filters = args
+        .filters
+        .iter()
+        .map(|f| parse_filter(f))
+        .collect::<Result<Vec<_>, _>>()?;
+    let store = db::open_existing(&args.db.db)?;
+    let scalars = match store.scalars(args.sweep.as_deref()) {
+        Err(StoreError::UnknownSweep(name)) => {
+            let names: Vec<String> = store.sweeps()?.into_iter().map(|s| s.name).collect();
+            return Err(UsageError::flag(
+                "sweep",
+                format!("no sweep named \"{name}\" (known: {})", names.join(", ")),
+            )
+            .into());
+        }
+        other => other?,
+    };
+
+    let mut by_job: BTreeMap<JobId, (Option<Point>, bool)> = BTreeMap::new();
+    for row in scalars {
+        let entry = by_job.entry(row.job).or_insert((None, false));
+        if row.scalar.name == "steady" {
+            entry.1 = row.scalar.mean == 1.0;
+        } else if row.scalar.name == args.stat {
+            let Ok(scene) = parse_stored(&row.scene) else {
+                continue;
+            };
+            entry.0 = Some(Point {
+                params: params(&scene),
+                mean: row.scalar.mean,
+                stderr: row.scalar.stderr,
+                cpp: row.scalar.collisions_per_particle,
+                wall_s: row.scalar.wall_s,
+                steady: false,
+            });
+        }
+    }
+    let done_jobs = by_job.len();
+    let points: Vec<Point> = by_job
+        .into_values()
+        .filter_map(|(p, steady)| p.map(|p| Point { steady, ..p }))
+        .filter(|p| filters.iter().all(|(k, v)| p.params.get(k) == Some(v)))
+        .collect();
+    if points.is_empty() {
+        eprintln!(
+            "note: none of the {done_jobs} done jobs{} measured {}{}",
+            args.sweep
+                .as_ref()
+                .map_or(String::new(), |s| format!(" of sweep \"{s}\"")),
+            args.stat,
+            if filters.is_empty() {
+                ""
+            } else {
+                " and matches --where"
+            }
+        );
+    }
+
+    let get = |p: &Point, k: &str| p.params.get(k).cloned().unwrap_or(Param::Auto);
+    let others: Vec<String> = param_names()
+        .into_iter()
+        .filter(|p| *p != by && p != "seed")
+        .collect();
+    let varies = |k: &str| points.iter().any(|q| get(q, k) != get(&points[0], k));
+    let keys: Vec<String> = others.iter().filter(|k| varies(k)).cloned().collect();
+    let fixed: Vec<(String, Param)> = match points.first() {
+        Some(first) => others
+            .iter()
+            .filter(|k| !keys.contains(k))
+            .map(|k| (k.clone(), get(first, k)))
+            .collect(),
+        None => Vec::new(),
+    };
+
+    let mut rows: Vec<Row> = Vec::new();
+    for p in &points {
+        let key: Vec<Param> = keys.iter().map(|k| get(p, k)).collect();
+        let x = get(p, &by);
+        let i = match rows.iter().position(|r| r.x == x && r.key == key) {
+            Some(i) => i,
+            None => {
+                rows.push(Row {
+                    key,
+                    x,
+                    mean: 0.0,
+                    stderr: 0.0,
+                    replicas: 0,
+                    steady: 0,
+                    cpp: 0.0,
+                    wall_s: 0.0,
+                });
+                rows.len() - 1
+            }
+        };
+        // Sums for now; divided below.
+        let row = &mut rows[i];
+        row.mean += p.mean;
+        row.stderr += p.stderr * p.stderr;
+        row.replicas += 1;
+        row.steady += usize::from(p.steady);
+        row.cpp += p.cpp;
+        row.wall_s += p.wall_s;
+    }
+    for row in &mut rows {
+        let r = row.replicas as f64;
+        row.mean /= r;
+        row.stderr = row.stderr.sqrt() / r;
+    }
+    rows.sort_by(|a, b| order_all(&a.key, &b.key).then_with(|| a.x.order(&b.x)));
+
+    let out = Output {
+        stat: &args.stat,
+        by: &by,
+        keys: &keys,
+        fixed: &fixed,
+        rows: &rows,
+    };
+    let text = match args.format {
+        QueryFormat::Table => out.table(),
+        QueryFormat::Csv => out.csv(),
+        QueryFormat::Json => out.json(),
+    };
+    use std::io::Write;
+    std::io::stdout().write_all(text.as_bytes())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+struct Output<'a> {
+    stat: &'a str,
+    by: &'a str,
+    keys: &'a [String],
+    fixed: &'a [(String, Param)],
+    rows: &'a [Row],
+}
+
+fn steady_text(row: &Row) -> String {
+    match row.steady {
+        s if s == row.replicas => "yes".to_string(),
+        0 => "no".to_string(),
+        s => format!("{s}/{}", row.replicas),
+    }
+}
+
+impl Output<'_> {
+    fn columns(&self) -> Vec<String> {
+        let mut c: Vec<String> = self.keys.to_vec();
+        c.push(self.by.to_string());
+        for name in [
+            self.stat,
+            "stderr",
+            "replicas",
+            "collisions_per_particle",
+            "wall_s",
+            "steady",
+        ] {
+            c.push(name.to_string());
+        }
+        c
+    }
+
+    fn table(&self) -> String {
+        // The fields every grid sets, and the others where they differ from the default.
+        let required = required_fields();
+        let defaults = params(&Scene::new(2, 0.01, 1.0, -1.0, 0.0));
+        let fixed: Vec<String> = self
+            .fixed
+            .iter()
+            .filter(|(k, v)| required.contains(k) || defaults.get(k) != Some(v))
+            .map(|(k, v)| format!("{k}={}", v.show()))
+            .collect();
+        let mut out = format!(
+            "# {} ± stderr by {}; fixed: {}\n# {COMBINED}\n",
+            self.stat,
+            self.by,
+            if fixed.is_empty() {
+                "none".to_string()
+            } else {
+                fixed.join(" ")
+            }
+        );
+        let width = self.keys.len() + 1;
+        let mut right = vec![true; width + 6];
+        right[width + 5] = false;
+        let mut t = Table::new(self.columns(), right);
+        let mut previous: Option<&[Param]> = None;
+        for row in self.rows {
+            if previous.is_some_and(|k| k != row.key.as_slice()) {
+                t.push_gap();
+            }
+            previous = Some(&row.key);
+            let mut cells: Vec<String> = row.key.iter().map(Param::show).collect();
+            cells.push(row.x.show());
+            cells.push(fmt_sig(row.mean, 5));
+            cells.push(fmt_sig(row.stderr, 2));
+            cells.push(row.replicas.to_string());
+            cells.push(format!("{:.0}", row.cpp));
+            cells.push(format!("{:.1}", row.wall_s));
+            cells.push(steady_text(row));
+            t.push(cells);
+        }
+        out.push_str(&t.render());
+        let unsteady = self.rows.iter().filter(|r| r.steady < r.replicas).count();
+        if unsteady > 0 {
+            out.push_str(&format!(
+                "# not steady: {unsteady} of {} rows (a run drifted or cannot reach a steady \
+                 state); `sweep export` gives the reasons\n",
+                self.rows.len()
+            ));
+        }
+        out
+    }
+
+    fn csv(&self) -> String {
+        let mut out = csv_line(&self.columns());
+        out.push('\n');
+        for row in self.rows {
+            let mut cells: Vec<String> = row.key.iter().map(Param::show).collect();
+            cells.push(row.x.show());
+            cells.push(csv_num(row.mean));
+            cells.push(csv_num(row.stderr));
+            cells.push(row.replicas.to_string());
+            cells.push(csv_num(row.cpp));
+            cells.push(csv_num(row.wall_s));
+            cells.push((row.steady == row.replicas).to_string());
+            out.push_str(&csv_line(&cells));
+            out.push('\n');
+        }
+        out
+    }
+
+    fn json(&self) -> String {
+        let params = |names: &[String], values: &[Param]| -> Map<String, Value> {
+            names
+                .iter()
+                .cloned()
+                .zip(values.iter().map(Param::to_json))
+                .collect()
+        };
+        let mut series: Vec<Value> = Vec::new();
+        let mut previous: Option<&[Param]> = None;
+        for row in self.rows {
+            if previous != Some(row.key.as_slice()) {
+                series.push(json!({"params": params(self.keys, &row.key), "points": []}));
+                previous = Some(&row.key);
+            }
+            let point = json!({
+                self.by: row.x.to_json(),
+                "mean": json_num(row.mean),
+                "stderr": json_num(row.stderr),
+                "replicas": row.replicas,
+                "collisions_per_particle": json_num(row.cpp),
+                "wall_s": json_num(row.wall_s),
+                "steady": row.steady == row.replicas,
+                "steady_replicas": row.steady,
+            });
+            if let Some(Value::Array(points)) = series.last_mut().and_then(|s| s.get_mut("points"))
+            {
+                points.push(point);
+            }
+        }
+        let fixed: Map<String, Value> = self
+            .fixed
+            .iter()
+            .map(|(k, v)| (k.clone(), v.to_json()))
+            .collect();
+        let doc = json!({
+            "stat": self.stat,
+            "by": self.by,
+            "fixed": fixed,
+            "combined": COMBINED,
+            "series": series,
+        });
+        format!(
+            "{}\n",
+            serde_json::to_string_pretty(&doc).unwrap_or_default()
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn filters_parse_and_name_their_errors() {
+        let f = |t: &str| parse_filter(t).unwrap();
+        assert_eq!(f("mu=inf"), ("mu".to_string(), Param::Num(f64::INFINITY)));
+        assert_eq!(f("e = 0.9"), ("e".to_string(), Param::Num(0.9)));
+        assert_eq!(f("cell_size=auto"), ("cell_size".to_string(), Param::Auto));
+        let err = parse_filter("foo=1").unwrap_err().to_string();
+        assert!(
+            err.starts_with("--where: unknown parameter \"foo\" (known: beta0, "),
+            "{err}"
+        );
+        assert!(parse_filter("mu")
+            .unwrap_err()
+            .to_string()
+            .contains("KEY=VALUE"));
+    }
+
+    #[test]
+    fn every_statistic_is_known() {
+        let s = stats();
+        assert!(s.iter().any(|n| n == "lambda") && s.iter().any(|n| n == "steady"));
+        assert!(!s.iter().any(|n| n == "vdf"), "curves are not statistics");
+    }
+}

@@ -1,0 +1,151 @@
+//! `sweep run`: the coordinator. It alone owns the store connection and the progress bars;
+//! worker threads run the engines and send it a [`Msg`] for everything (STYLE 30).
+//!
+//! Each worker slot has its own store worker name. The coordinator claims a job for an idle
+//! slot (atomically, so two processes never run the same job; a job whose heartbeat is older
+//! than `--stale-after` is taken over), hands it to the slot's thread, heartbeats every held
+//! job every [`TICK`], saves the checkpoints the workers send, and records results and
+//! failures. When nothing is claimable it waits while jobs are running elsewhere (another
+//! process, or a killed one whose jobs go stale), then exits.
+//!
+//! Ctrl-C or SIGTERM: every running job checkpoints at its next synchronisation point and is
+//! released, then the program exits 0. A second Ctrl-C releases the jobs at once (they resume
+//! from their previous checkpoint) and exits 130.
+//!
+//! Even with `--workers 1` the job runs on a thread of its own: the coordinator must keep
+//! heartbeating while one `advance` of a large scene takes longer than `--stale-after`.
+
+use std::process::ExitCode;
+use std::sync::mpsc;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+use anyhow::{Context, Result};
+use granular_store::worker_id;
+
+use super::coordinator::{Coordinator, End, Slot};
+use crate::args::RunArgs;
+use crate::db;
+use crate::error::UsageError;
+use crate::plan::plural;
+use crate::progress::Progress;
+use crate::signals;
+use crate::worker;
+
+/// Heartbeat and claim-poll interval.
+pub const TICK: Duration = Duration::from_secs(1);
+/// Smallest `--stale-after`: several heartbeats, so a live job is never taken over.
+pub const MIN_STALE_AFTER: f64 = 5.0;
+
+/// The checked flags.
+pub struct Settings {
+    /// Worker threads.
+    pub workers: usize,
+    /// Wall time between checkpoints of a job.
+    pub checkpoint_every: Duration,
+    /// Heartbeat age after which another worker's job is taken over, seconds.
+    pub stale_after: f64,
+    /// Starts of a job before it is failed for good.
+    pub max_attempts: u32,
+}
+
+impl Settings {
+    fn from_args(a: &RunArgs) -> Result<Settings, UsageError> {
+        let workers = match a.workers {
+            Some(0) => return Err(UsageError::flag("workers", "expected at least 1, got 0")),
+            Some(k) => k,
+            None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        };
+        let every = a.checkpoint_every;
+        if !(every.is_finite() && every >= 0.0) {
+            let msg = format!("expected a number of seconds ≥ 0, got {every}");
+            return Err(UsageError::flag("checkpoint-every", msg));
+        }
+        if !(a.stale_after.is_finite() && a.stale_after >= MIN_STALE_AFTER) {
+            let msg = format!(
+                "expected a number of seconds ≥ {MIN_STALE_AFTER} (heartbeats come every {} s), got {}",
+                TICK.as_secs(),
+                a.stale_after
+            );
+            return Err(UsageError::flag("stale-after", msg));
+        }
+        if a.max_attempts == 0 {
+            return Err(UsageError::flag(
+                "max-attempts",
+                "expected at least 1, got 0",
+            ));
+        }
+        Ok(Settings {
+            workers,
+            checkpoint_every: Duration::from_secs_f64(every),
+            stale_after: a.stale_after,
+            max_attempts: a.max_attempts,
+        })
+    }
+}
+
+/// `sweep run`.
+pub fn run(args: &RunArgs) -> Result<ExitCode> {
+    let settings = Settings::from_args(args)?;
+    let store = db::open_existing(&args.db.db)?;
+    let (tx, rx) = mpsc::channel();
+    signals::listen(tx.clone()).context("cannot install the Ctrl-C handler")?;
+    let mut slots = Vec::with_capacity(settings.workers);
+    for i in 0..settings.workers {
+        let (orders, inbox) = mpsc::channel();
+        let thread = worker::spawn(i, inbox, tx.clone()).context("cannot start a worker")?;
+        slots.push(Slot {
+            worker: worker_id(i),
+            orders: Some(orders),
+            thread: Some(thread),
+            held: None,
+        });
+    }
+    drop(tx);
+    let progress = Progress::new(settings.workers);
+    let mut c = Coordinator::new(store, settings, progress, slots, rx);
+    let end = c.main_loop();
+    c.progress.finish();
+    match end? {
+        End::ForceQuit => Ok(ExitCode::from(130)),
+        End::Interrupted => {
+            c.join_workers();
+            let released = plural(c.tally.released, "job");
+            c.progress.line(&format!(
+                "stopped: {released} checkpointed and released; `sweep run` resumes them"
+            ));
+            Ok(ExitCode::SUCCESS)
+        }
+        End::Finished => {
+            c.join_workers();
+            let t = &c.tally;
+            let counts = c.store.status()?.counts;
+            c.progress.line(&format!(
+                "finished: {} done, {} failed, {} retried in this run; store: {} pending, \
+                 {} running, {} done, {} failed",
+                t.done,
+                t.failed,
+                t.retried,
+                counts.pending,
+                counts.running,
+                counts.done,
+                counts.failed
+            ));
+            if t.failed > 0 {
+                eprintln!(
+                    "error: {} failed after {}; see `sweep status`",
+                    plural(t.failed, "job"),
+                    plural(u64::from(c.settings.max_attempts), "attempt")
+                );
+                return Ok(ExitCode::FAILURE);
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+/// Now, in unix seconds: the clock of claims and heartbeats.
+pub fn unix_now() -> f64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}

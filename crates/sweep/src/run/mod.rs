@@ -1,0 +1,7 @@
+//! `sweep run`: see `command.rs`.
+
+mod command;
+mod coordinator;
+mod handle;
+
+pub use command::run;

@@ -1,0 +1,151 @@
+//! `sweep status`: jobs per state per sweep, the running and failed jobs, throughput and ETA.
+//!
+//! Throughput is collisions per wall second of one worker, measured on the done jobs (or, before
+//! any is done, on the running ones). The ETA divides the collisions left by that speed times
+//! the number of jobs running now (at least one).
+
+use std::process::ExitCode;
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use anyhow::Result;
+use granular_store::{JobRow, JobState, StateCounts};
+
+use crate::args::StatusArgs;
+use crate::cost::{self, fmt_count, fmt_duration, Speed};
+use crate::db;
+use crate::plan::plural;
+use crate::scene::{label, parse_stored};
+use crate::table::Table;
+
+/// Failed jobs listed by name; the rest are counted.
+const FAILED_SHOWN: usize = 10;
+
+/// `sweep status`.
+pub fn run(args: &StatusArgs) -> Result<ExitCode> {
+    let store = db::open_existing(&args.db.db)?;
+    let status = store.status()?;
+    let jobs = store.jobs(None)?;
+    let mut out = String::new();
+    if status.sweeps.is_empty() {
+        out.push_str("no sweeps planned yet\n");
+    } else {
+        let right = vec![false, true, true, true, true, true];
+        let header = ["sweep", "jobs", "pending", "running", "done", "failed"];
+        let mut t = Table::new(header.iter().map(|h| h.to_string()).collect(), right);
+        let row = |name: &str, c: &StateCounts| {
+            let n = [c.total(), c.pending, c.running, c.done, c.failed];
+            std::iter::once(name.to_string())
+                .chain(n.iter().map(u64::to_string))
+                .collect()
+        };
+        for s in &status.sweeps {
+            t.push(row(&s.name, &s.counts));
+        }
+        if status.sweeps.len() > 1 {
+            t.push(row("(all)", &status.counts));
+        }
+        out.push_str(&t.render());
+    }
+    let now = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64());
+    for row in jobs.iter().filter(|j| j.state == JobState::Running) {
+        out.push_str(&format!(
+            "running: {}: {:.0}/{} collisions per particle, worker {}, heartbeat {} ago\n",
+            job_name(row),
+            row.progress,
+            parse_stored(&row.scene).map_or("?".into(), |s| format!("{:.0}", s.collisions)),
+            row.worker.as_deref().unwrap_or("?"),
+            fmt_duration(now - row.heartbeat.unwrap_or(now))
+        ));
+    }
+    let failed: Vec<&JobRow> = jobs
+        .iter()
+        .filter(|j| j.state == JobState::Failed)
+        .collect();
+    for row in failed.iter().take(FAILED_SHOWN) {
+        out.push_str(&format!(
+            "failed: {} after {}: {}\n",
+            job_name(row),
+            plural(u64::from(row.attempts), "attempt"),
+            row.last_error.as_deref().unwrap_or("no error recorded")
+        ));
+    }
+    if failed.len() > FAILED_SHOWN {
+        out.push_str(&format!(
+            "failed: {} more (sweep export lists them all)\n",
+            failed.len() - FAILED_SHOWN
+        ));
+    }
+    out.push_str(&throughput(&jobs));
+    use std::io::Write;
+    std::io::stdout().write_all(out.as_bytes())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `job 3 e=0.9 β0=0 μ=inf φ=0.01 N=500 seed=1`.
+fn job_name(row: &JobRow) -> String {
+    match parse_stored(&row.scene) {
+        Ok(scene) => format!("job {} {}", row.id, label(&scene)),
+        Err(_) => format!("job {}", row.id),
+    }
+}
+
+/// The throughput and ETA lines.
+fn throughput(jobs: &[JobRow]) -> String {
+    let mut left = 0.0;
+    let mut left_jobs = 0u64;
+    let (mut run_collisions, mut run_wall) = (0.0, 0.0);
+    for row in jobs {
+        let Ok(scene) = parse_stored(&row.scene) else {
+            continue;
+        };
+        if matches!(row.state, JobState::Pending | JobState::Running) {
+            left_jobs += 1;
+            left += (scene.collisions - row.progress).max(0.0) * scene.n as f64 / 2.0;
+        }
+        if row.state == JobState::Running {
+            run_collisions += cost::collisions_done(row, &scene);
+            run_wall += row.wall_s;
+        }
+    }
+    let speed = cost::from_done(jobs).or_else(|| {
+        (run_wall > 0.0 && run_collisions > 0.0).then(|| Speed {
+            collisions_per_s: run_collisions / run_wall,
+            source: "measured on the running jobs".to_string(),
+        })
+    });
+    let running = jobs
+        .iter()
+        .filter(|j| j.state == JobState::Running)
+        .count()
+        .max(1);
+    let mut out = String::new();
+    if let Some(s) = &speed {
+        out.push_str(&format!(
+            "throughput: {} collisions/s per job ({})\n",
+            fmt_count(s.collisions_per_s),
+            s.source
+        ));
+    }
+    if left_jobs == 0 {
+        out.push_str("nothing left to run\n");
+        return out;
+    }
+    let left_text = format!(
+        "left: {}, {} collisions",
+        plural(left_jobs, "job"),
+        fmt_count(left)
+    );
+    match speed {
+        Some(s) => out.push_str(&format!(
+            "{left_text}, about {} with {} at a time\n",
+            fmt_duration(left / (s.collisions_per_s * running as f64)),
+            plural(running as u64, "job")
+        )),
+        None => out.push_str(&format!(
+            "{left_text} (no speed measured yet: run `sweep run`)\n"
+        )),
+    }
+    out
+}

@@ -1,0 +1,302 @@
+//! A worker thread of `sweep run`: runs the jobs the coordinator hands it, one at a time, and
+//! reports everything as a [`Msg`] to the coordinator, which alone touches the store.
+//!
+//! A job is a loop of `Engine::advance`, which returns at every synchronisation point (every
+//! 100 collisions per particle). There, and only there, the worker records one series row
+//! per observable (indexed by the synchronisation point, so resumed runs write the same
+//! rows), reports progress, obeys its [`Control`] (suspend: checkpoint and stop; abandon:
+//! stop) and, when `checkpoint_every` has passed since the last one, sends a checkpoint: the
+//! engine snapshot with the statistics and series rows up to that instant. Because snapshots
+//! are taken only at synchronisation points, a resumed job repeats the uninterrupted one bit
+//! for bit.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::mpsc::{Receiver, Sender};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use granular_engine::{Engine, Scene, Snapshot, Status};
+use granular_store::{Curve, JobId, Scalar, SeriesPoint};
+
+use crate::outcome;
+
+/// What the coordinator asks of a running job; read at every synchronisation point.
+#[derive(Debug, Default)]
+pub struct Control(AtomicU8);
+
+const GO_ON: u8 = 0;
+const SUSPEND: u8 = 1;
+const ABANDON: u8 = 2;
+
+impl Control {
+    /// Checkpoint at the next synchronisation point, then stop (Ctrl-C).
+    pub fn suspend(&self) {
+        let _ = self
+            .0
+            .compare_exchange(GO_ON, SUSPEND, Ordering::SeqCst, Ordering::SeqCst);
+    }
+
+    /// Stop at the next synchronisation point without saving: the job is no longer ours.
+    pub fn abandon(&self) {
+        self.0.store(ABANDON, Ordering::SeqCst);
+    }
+
+    fn get(&self) -> u8 {
+        self.0.load(Ordering::SeqCst)
+    }
+}
+
+/// A job handed to a worker.
+pub struct Order {
+    /// The job.
+    pub job: JobId,
+    /// Its scene, validated.
+    pub scene: Scene,
+    /// Engine state to resume from (a checkpoint whose checksum and format matched).
+    pub resume: Option<Vec<u8>>,
+    /// Wall seconds already spent to reach `resume`.
+    pub wall_base: f64,
+    /// Wall time between checkpoints.
+    pub checkpoint_every: Duration,
+    /// Requests from the coordinator.
+    pub control: Arc<Control>,
+}
+
+/// A checkpoint: engine state and the statistics at the same instant.
+pub struct Save {
+    /// The postcard-encoded [`Snapshot`].
+    pub blob: Vec<u8>,
+    /// Collisions per particle of the state.
+    pub cpp: f64,
+    /// Wall seconds spent to reach it, over all resumptions.
+    pub wall_s: f64,
+    /// The partial scalars.
+    pub scalars: Vec<Scalar>,
+    /// The series rows since the previous checkpoint.
+    pub series: Vec<SeriesPoint>,
+}
+
+/// A finished job's results.
+pub struct Outcome {
+    /// Final scalars.
+    pub scalars: Vec<Scalar>,
+    /// The series rows since the last checkpoint.
+    pub series: Vec<SeriesPoint>,
+    /// Curves (the `run` information).
+    pub curves: Vec<Curve>,
+    /// Collisions per particle of the run.
+    pub cpp: f64,
+    /// Wall seconds of the run, over all resumptions.
+    pub wall_s: f64,
+}
+
+/// Everything the coordinator hears: from workers (tagged with their slot), and signals.
+pub enum Msg {
+    /// The engine is built or restored; `cpp` is where it starts.
+    Started {
+        slot: usize,
+        job: JobId,
+        cpp: f64,
+        resumed: bool,
+    },
+    /// The checkpoint could not be used; the job restarts from scratch.
+    BadCheckpoint {
+        slot: usize,
+        job: JobId,
+        reason: String,
+    },
+    /// At a synchronisation point.
+    Progress {
+        slot: usize,
+        job: JobId,
+        cpp: f64,
+        wall_s: f64,
+    },
+    /// A checkpoint to save; with `suspend`, the worker has stopped the job after it.
+    Checkpoint {
+        slot: usize,
+        job: JobId,
+        save: Box<Save>,
+        suspend: bool,
+    },
+    /// The job is done.
+    Finished {
+        slot: usize,
+        job: JobId,
+        outcome: Box<Outcome>,
+    },
+    /// The job failed (engine error, panic, unreadable scene).
+    Failed {
+        slot: usize,
+        job: JobId,
+        error: String,
+    },
+    /// The worker dropped the job as asked.
+    Abandoned { slot: usize, job: JobId },
+    /// Ctrl-C or SIGTERM.
+    Interrupt,
+}
+
+/// Starts worker `slot`: it runs each order it receives until the coordinator drops the
+/// sending end.
+pub fn spawn(
+    slot: usize,
+    orders: Receiver<Order>,
+    tx: Sender<Msg>,
+) -> std::io::Result<JoinHandle<()>> {
+    std::thread::Builder::new()
+        .name(format!("worker-{slot}"))
+        .spawn(move || {
+            for order in orders {
+                let job = order.job;
+                let result = catch_unwind(AssertUnwindSafe(|| run_job(slot, order, &tx)));
+                if let Err(panic) = result {
+                    let what = panic
+                        .downcast_ref::<&str>()
+                        .map(|s| s.to_string())
+                        .or_else(|| panic.downcast_ref::<String>().cloned())
+                        .unwrap_or_else(|| "unknown cause".to_string());
+                    let error = format!("the engine panicked: {what}");
+                    let _ = tx.send(Msg::Failed { slot, job, error });
+                }
+            }
+        })
+}
+
+/// Decodes a checkpoint blob and restores the engine from it.
+pub fn restore(blob: &[u8], scene: &Scene) -> Result<Engine, String> {
+    let snapshot: Snapshot =
+        postcard::from_bytes(blob).map_err(|e| format!("the engine state does not decode: {e}"))?;
+    Engine::restore(snapshot, Some(scene)).map_err(|e| e.to_string())
+}
+
+/// Runs one job to its end, to a suspension or to an abandonment. A send fails only when
+/// the coordinator is gone, and then there is nobody to tell.
+fn run_job(slot: usize, order: Order, tx: &Sender<Msg>) {
+    let Order {
+        job,
+        scene,
+        resume,
+        wall_base,
+        checkpoint_every,
+        control,
+    } = order;
+    let send = |msg: Msg| {
+        let _ = tx.send(msg);
+    };
+    let start = Instant::now();
+    let restored = resume.map(|blob| restore(&blob, &scene));
+    let (mut engine, wall_base, resumed) = match restored {
+        Some(Ok(engine)) => (engine, wall_base, true),
+        other => {
+            if let Some(Err(reason)) = other {
+                send(Msg::BadCheckpoint { slot, job, reason });
+            }
+            match Engine::new(&scene) {
+                Ok(engine) => (engine, 0.0, false),
+                Err(e) => {
+                    send(Msg::Failed {
+                        slot,
+                        job,
+                        error: e.to_string(),
+                    });
+                    return;
+                }
+            }
+        }
+    };
+    send(Msg::Started {
+        slot,
+        job,
+        cpp: engine.collisions_per_particle(),
+        resumed,
+    });
+    let wall = || wall_base + start.elapsed().as_secs_f64();
+    let mut series = Vec::new();
+    let mut last_save = Instant::now();
+    loop {
+        match engine.advance() {
+            Err(e) => {
+                let error = format!(
+                    "{e} (at {:.0} collisions per particle)",
+                    engine.collisions_per_particle()
+                );
+                send(Msg::Failed { slot, job, error });
+                return;
+            }
+            Ok(Status::Finished) => {
+                let report = engine.report();
+                let wall_s = wall();
+                series.extend(outcome::series(&engine, sync_index(&engine), wall_s));
+                let outcome = Outcome {
+                    scalars: outcome::scalars(&report, wall_s),
+                    series,
+                    curves: outcome::curves(&report),
+                    cpp: report.collisions_per_particle,
+                    wall_s,
+                };
+                send(Msg::Finished {
+                    slot,
+                    job,
+                    outcome: Box::new(outcome),
+                });
+                return;
+            }
+            // Only `advance_to` stops at a collision limit; `advance` does not.
+            Ok(Status::Limit) => {}
+            Ok(Status::Paused) => {
+                let wall_s = wall();
+                let cpp = engine.collisions_per_particle();
+                // The engine counts the synchronisation it has just made.
+                let idx = sync_index(&engine).saturating_sub(1);
+                series.extend(outcome::series(&engine, idx, wall_s));
+                send(Msg::Progress {
+                    slot,
+                    job,
+                    cpp,
+                    wall_s,
+                });
+                let request = control.get();
+                if request == ABANDON {
+                    send(Msg::Abandoned { slot, job });
+                    return;
+                }
+                let suspend = request == SUSPEND;
+                if suspend || last_save.elapsed() >= checkpoint_every {
+                    let blob = match postcard::to_stdvec(&engine.snapshot()) {
+                        Ok(blob) => blob,
+                        Err(e) => {
+                            let error = format!("cannot encode the engine state: {e}");
+                            send(Msg::Failed { slot, job, error });
+                            return;
+                        }
+                    };
+                    let save = Save {
+                        blob,
+                        cpp,
+                        wall_s,
+                        scalars: outcome::scalars(&engine.report(), wall_s),
+                        series: std::mem::take(&mut series),
+                    };
+                    send(Msg::Checkpoint {
+                        slot,
+                        job,
+                        save: Box::new(save),
+                        suspend,
+                    });
+                    if suspend {
+                        return;
+                    }
+                    last_save = Instant::now();
+                }
+            }
+        }
+    }
+}
+
+/// Synchronisation points passed, as a series index.
+fn sync_index(engine: &Engine) -> u32 {
+    u32::try_from(engine.counters().syncs).unwrap_or(u32::MAX)
+}

@@ -1,0 +1,465 @@
+//! `sweep run` driven through the real binary on real (tiny) scenes, each test in a fresh
+//! directory: end to end with `query`, `kill -9` mid-job and resume, Ctrl-C, two processes
+//! on one store, corrupt checkpoints, and a job that fails.
+//!
+//! Resumed jobs must give bit-identical scalars and series to uninterrupted runs: the engine
+//! checkpoints only at synchronisation points, from which a restored run repeats the
+//! uninterrupted one exactly. The uninterrupted references run with `--workers 1`, the
+//! interrupted runs with `--workers 2`, so the comparisons also show that the thread count
+//! changes no number.
+
+mod util;
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::time::Duration;
+
+use granular_store::{CheckpointStatus, JobState, Store};
+use util::{grid, Dir, Run};
+
+const PATIENCE: Duration = Duration::from_secs(120);
+
+/// Ids of the jobs a run reported done (`job 3 …: done, …`).
+fn done_ids(run: &Run) -> Vec<i64> {
+    run.stdout
+        .lines()
+        .filter(|l| l.contains(": done, "))
+        .map(|l| l.split(' ').nth(1).unwrap().parse().unwrap())
+        .collect()
+}
+
+/// Plans `text` in a fresh directory and runs it to the end without interruption.
+fn reference(name: &str, text: &str) -> Dir {
+    let dir = Dir::new(name);
+    dir.write("g.json", text);
+    dir.ok(&["plan", "g.json"]);
+    dir.ok(&["run", "--workers", "1"]);
+    dir
+}
+
+/// Waits until some running job of the store has a valid checkpoint.
+fn wait_for_checkpoint(store: &Store) {
+    util::wait_for("a checkpoint of a running job", PATIENCE, || {
+        store.jobs(None).unwrap().iter().any(|j| {
+            j.state == JobState::Running
+                && matches!(store.checkpoint(j.id).unwrap(), CheckpointStatus::Valid(_))
+        })
+    });
+}
+
+/// Asserts that two stores hold the same results and series, bit for bit.
+#[track_caller]
+fn assert_same_numbers(a: &Store, b: &Store) {
+    let (ra, rb) = (util::results(a), util::results(b));
+    assert!(!ra.is_empty());
+    assert_eq!(ra, rb, "scalars differ");
+    assert_eq!(util::series(a), util::series(b), "series differ");
+}
+
+// Plan, run and query: the whole daily use.
+mod end_to_end {
+    use super::*;
+
+    #[test]
+    fn plan_run_query() {
+        let dir = Dir::new("e2e");
+        dir.write("g.json", &grid("e2e", 100, 400, "0.1, \"inf\"", 2));
+        dir.ok(&["plan", "g.json"]);
+        let run = dir.ok(&["run", "--workers", "2"]);
+        let started = run
+            .stdout
+            .lines()
+            .filter(|l| l.ends_with(": started (attempt 1)"))
+            .count();
+        assert_eq!(started, 4, "{run}");
+        let mut done = done_ids(&run);
+        done.sort();
+        assert_eq!(done, [1, 2, 3, 4], "{run}");
+        assert_eq!(
+            run.stdout.lines().last().unwrap(),
+            "finished: 4 done, 0 failed, 0 retried in this run; store: 0 pending, 0 running, 4 done, 0 failed"
+        );
+        assert_eq!(run.stderr, "");
+
+        let store = dir.store();
+        for job in store.jobs(None).unwrap() {
+            assert_eq!(
+                (job.state, job.attempts, job.progress),
+                (JobState::Done, 1, 400.0)
+            );
+            // One series row per observable per synchronisation point (100, 200, 300) and
+            // one at the end.
+            let series = store.series(job.id).unwrap();
+            let points: BTreeSet<(String, u32)> =
+                series.iter().map(|p| (p.name.clone(), p.idx)).collect();
+            let want: BTreeSet<(String, u32)> = ["T", "lambda"]
+                .iter()
+                .flat_map(|n| (0..4).map(move |i| (n.to_string(), i)))
+                .collect();
+            assert_eq!(points, want);
+            assert!(series
+                .iter()
+                .all(|p| p.collisions_per_particle == 100.0 * f64::from(p.idx + 1)));
+            let curves = store.curves(job.id).unwrap();
+            assert!(curves.iter().any(|c| c.name == "run"), "{curves:?}");
+        }
+
+        // The query combines the two replicas of each μ as documented, from the stored scalars.
+        let mut by_mu: BTreeMap<String, Vec<(f64, f64, f64)>> = BTreeMap::new();
+        for row in store
+            .scalars(None)
+            .unwrap()
+            .into_iter()
+            .filter(|r| r.scalar.name == "lambda")
+        {
+            let scene: serde_json::Value = serde_json::from_str(&row.scene).unwrap();
+            let s = &row.scalar;
+            by_mu
+                .entry(scene["mu"].to_string())
+                .or_default()
+                .push((s.mean, s.stderr, s.wall_s));
+        }
+        let csv = dir
+            .ok(&["query", "lambda", "--by", "mu", "--format", "csv"])
+            .stdout;
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(
+            lines[0],
+            "mu,lambda,stderr,replicas,collisions_per_particle,wall_s,steady"
+        );
+        assert_eq!(lines.len(), 3, "{csv}");
+        for (line, key) in lines[1..].iter().zip(["0.1", "\"inf\""]) {
+            let cells: Vec<&str> = line.split(',').collect();
+            let reps = &by_mu[key];
+            let mean = (0.0 + reps[0].0 + reps[1].0) / 2.0;
+            let stderr = (0.0 + reps[0].1 * reps[0].1 + reps[1].1 * reps[1].1).sqrt() / 2.0;
+            assert_eq!(cells[0], key.trim_matches('"'));
+            assert_eq!(cells[1].parse::<f64>().unwrap(), mean, "{line}");
+            assert_eq!(cells[2].parse::<f64>().unwrap(), stderr, "{line}");
+            assert_eq!((cells[3], cells[4]), ("2", "800"), "{line}");
+            let wall = 0.0 + reps[0].2 + reps[1].2;
+            assert_eq!(cells[5].parse::<f64>().unwrap(), wall, "{line}");
+        }
+        let table = dir.ok(&["query", "lambda", "--by", "mu"]).stdout;
+        let lines: Vec<&str> = table.lines().collect();
+        assert!(lines[0].starts_with("# lambda ± stderr by mu; fixed: beta0=0 collisions=400 discard=100 e=0.9 n=100 phi=0.01"), "{table}");
+        assert!(
+            lines[3].trim_start().starts_with("0.1 ") && lines[4].trim_start().starts_with("inf "),
+            "{table}"
+        );
+
+        let status = dir.ok(&["status"]).stdout;
+        assert!(
+            status.contains("throughput: ") && status.ends_with("nothing left to run\n"),
+            "{status}"
+        );
+    }
+}
+
+// `sweep demo`: plan, run and query in one command.
+mod demo {
+    use super::*;
+
+    #[test]
+    fn demo_plans_runs_and_prints_the_lambda_table() {
+        let dir = Dir::new("demo");
+        dir.write("g.json", &grid("demo", 100, 400, "1, \"inf\"", 1));
+        let run = dir.ok(&["demo", "--grid", "g.json"]);
+        let out = &run.stdout;
+        assert!(out.starts_with("planned sweep \"demo\" in sweep.db: 2 points × 1 replica = 2 jobs (2 new, 0 already in the store)\n"), "{run}");
+        assert!(out.contains("\nfinished: 2 done, 0 failed, 0 retried in this run; store: 0 pending, 0 running, 2 done, 0 failed\n\n# lambda ± stderr by mu; fixed: "), "{run}");
+        let rows: Vec<&str> = out
+            .lines()
+            .skip_while(|l| !l.contains(" mu   lambda  stderr"))
+            .filter(|l| !l.starts_with('#'))
+            .collect();
+        assert_eq!(rows.len(), 3, "{run}");
+        assert!(
+            rows[1].starts_with("  1 ") && rows[2].starts_with("inf "),
+            "{run}"
+        );
+    }
+}
+
+// kill -9 in the middle of jobs, then resume.
+mod crash {
+    use super::*;
+
+    #[test]
+    fn a_run_killed_mid_job_resumes_every_job_once_to_the_same_numbers() {
+        let text = grid("crash", 200, 1000, "0.1, \"inf\"", 2);
+        let uninterrupted = reference("crash-reference", &text);
+
+        let dir = Dir::new("crash");
+        dir.write("g.json", &text);
+        dir.ok(&["plan", "g.json"]);
+        let args = ["run", "--workers", "2", "--checkpoint-every", "0"];
+        let mut child = dir.spawn(&args);
+        let store = dir.store();
+        wait_for_checkpoint(&store);
+        child.kill().unwrap(); // SIGKILL
+        let first = util::finish(child, &args);
+        let interrupted: Vec<_> = util::jobs(&store)
+            .into_iter()
+            .filter(|j| j.state == JobState::Running)
+            .map(|j| j.id.0)
+            .collect();
+        assert!(!interrupted.is_empty(), "no job was mid-run:\n{first}");
+
+        let second = dir.ok(&["run", "--workers", "2", "--stale-after", "5"]);
+        for id in &interrupted {
+            let taken = format!("job {id} ");
+            assert!(
+                second
+                    .stdout
+                    .lines()
+                    .any(|l| l.starts_with(&taken) && l.contains(": taken over from p")),
+                "job {id} not taken over:\n{second}"
+            );
+        }
+        let mut done: Vec<i64> = done_ids(&first);
+        done.extend(done_ids(&second));
+        done.sort();
+        assert_eq!(
+            done,
+            [1, 2, 3, 4],
+            "every job done exactly once:\n{first}\n{second}"
+        );
+        for job in util::jobs(&store) {
+            let expected = if interrupted.contains(&job.id.0) {
+                2
+            } else {
+                1
+            };
+            assert_eq!(
+                (job.state, job.attempts),
+                (JobState::Done, expected),
+                "job {}",
+                job.id
+            );
+        }
+        assert_same_numbers(&store, &uninterrupted.store());
+    }
+}
+
+// Ctrl-C: checkpoint, release, exit 0; the next run resumes without a new attempt.
+#[cfg(unix)]
+mod interrupt {
+    use super::*;
+
+    #[test]
+    fn ctrl_c_checkpoints_and_releases_and_the_next_run_resumes() {
+        let text = grid("ctrl-c", 200, 1000, "0.1, \"inf\"", 1);
+        let uninterrupted = reference("ctrl-c-reference", &text);
+
+        let dir = Dir::new("ctrl-c");
+        dir.write("g.json", &text);
+        dir.ok(&["plan", "g.json"]);
+        let args = ["run", "--workers", "2", "--checkpoint-every", "0"];
+        let child = dir.spawn(&args);
+        let store = dir.store();
+        wait_for_checkpoint(&store);
+        util::signal(&child, "INT");
+        let first = util::finish(child, &args);
+        assert_eq!(first.code, Some(0), "{first}");
+        assert!(
+            first.stdout.contains("\ninterrupted: checkpointing "),
+            "{first}"
+        );
+        let released = first
+            .stdout
+            .lines()
+            .filter(|l| l.ends_with(" and released"))
+            .count();
+        assert!(released >= 1, "{first}");
+        assert!(
+            first.stdout.ends_with(&format!(
+                "stopped: {released} job{} checkpointed and released; `sweep run` resumes them\n",
+                if released == 1 { "" } else { "s" }
+            )),
+            "{first}"
+        );
+        let waiting: Vec<_> = util::jobs(&store)
+            .into_iter()
+            .filter(|j| j.state != JobState::Done)
+            .collect();
+        assert_eq!(waiting.len(), released);
+        for job in &waiting {
+            assert_eq!((job.state, job.attempts), (JobState::Pending, 1));
+            assert!(matches!(
+                store.checkpoint(job.id).unwrap(),
+                CheckpointStatus::Valid(_)
+            ));
+        }
+
+        let second = dir.ok(&["run", "--workers", "2"]);
+        assert_eq!(
+            second.stdout.matches(": resumed at ").count(),
+            released,
+            "{second}"
+        );
+        for job in util::jobs(&store) {
+            assert_eq!(
+                (job.state, job.attempts),
+                (JobState::Done, 1),
+                "a release is no attempt"
+            );
+        }
+        assert_same_numbers(&store, &uninterrupted.store());
+    }
+
+    /// Leaves the single job of a fresh store released with a checkpoint, stopping the run
+    /// with SIGTERM (a batch scheduler's signal), which acts as Ctrl-C.
+    pub fn checkpointed(name: &str, text: &str) -> Dir {
+        let dir = Dir::new(name);
+        dir.write("g.json", text);
+        dir.ok(&["plan", "g.json"]);
+        let args = ["run", "--workers", "1", "--checkpoint-every", "0"];
+        let child = dir.spawn(&args);
+        wait_for_checkpoint(&dir.store());
+        util::signal(&child, "TERM");
+        let run = util::finish(child, &args);
+        assert_eq!(run.code, Some(0), "{run}");
+        assert!(run.stdout.contains(" and released\n"), "{run}");
+        dir
+    }
+}
+
+// A checkpoint that cannot be used is reported, discarded, and the job restarts correctly.
+#[cfg(unix)]
+mod corrupt {
+    use super::*;
+
+    /// Checkpoints a job, changes its checkpoint with `tamper`, runs it again: the warning
+    /// starts with `warning`, and the job restarts and ends with the right numbers.
+    fn tampered(name: &str, tamper: impl FnOnce(&rusqlite::Connection), warning: &str) {
+        let text = grid(name, 200, 1000, "0.1", 1);
+        let uninterrupted = reference(&format!("{name}-reference"), &text);
+        let dir = interrupt::checkpointed(name, &text);
+        tamper(&dir.raw());
+        let run = dir.ok(&["run", "--workers", "1"]);
+        let prefix = "warning: job 1 e=0.9 β0=0 μ=0.1 φ=0.01 N=200 seed=3: ";
+        assert!(
+            run.stderr.starts_with(&format!("{prefix}{warning}")),
+            "{run}"
+        );
+        assert_eq!(run.stderr.lines().count(), 1, "{run}");
+        assert!(
+            run.stdout.contains(": started (attempt 1)"),
+            "restarted from scratch:\n{run}"
+        );
+        assert_same_numbers(&dir.store(), &uninterrupted.store());
+    }
+
+    #[test]
+    fn a_checkpoint_with_a_wrong_checksum_restarts_the_job() {
+        let flip = |raw: &rusqlite::Connection| {
+            let mut blob: Vec<u8> = raw
+                .query_row("SELECT blob FROM checkpoints", [], |r| r.get(0))
+                .unwrap();
+            blob[40] ^= 0x10;
+            raw.execute("UPDATE checkpoints SET blob = ?1", [blob])
+                .unwrap();
+        };
+        tampered(
+            "corrupt-checksum",
+            flip,
+            "its checkpoint is corrupt (checksum ",
+        );
+    }
+
+    #[test]
+    fn a_checkpoint_that_does_not_decode_restarts_the_job() {
+        let garbage = |raw: &rusqlite::Connection| {
+            let blob = b"not an engine state".to_vec();
+            let checksum = granular_store::fnv1a64(&blob) as i64;
+            let sql = "UPDATE checkpoints SET blob = ?1, checksum = ?2";
+            assert_eq!(raw.execute(sql, (blob, checksum)).unwrap(), 1);
+        };
+        tampered(
+            "corrupt-undecodable",
+            garbage,
+            "its checkpoint cannot be used (the engine state does not decode: ",
+        );
+    }
+
+    #[test]
+    fn a_checkpoint_of_another_engine_format_restarts_the_job() {
+        let format = |raw: &rusqlite::Connection| {
+            let sql = "UPDATE checkpoints SET format_version = 999";
+            assert_eq!(raw.execute(sql, []).unwrap(), 1);
+        };
+        tampered(
+            "corrupt-format",
+            format,
+            "its checkpoint is in engine format 999, this program reads ",
+        );
+    }
+}
+
+// Two processes on one store share the work and never run a job twice.
+mod concurrency {
+    use super::*;
+
+    #[test]
+    fn two_processes_on_one_store_run_each_job_exactly_once() {
+        let dir = Dir::new("two-processes");
+        dir.write("g.json", &grid("two", 100, 600, "0.01, 0.1, 1, \"inf\"", 2));
+        dir.ok(&["plan", "g.json"]);
+        let args = ["run", "--workers", "1"];
+        let (a, b) = (dir.spawn(&args), dir.spawn(&args));
+        let (a, b) = (util::finish(a, &args), util::finish(b, &args));
+        assert_eq!((a.code, b.code), (Some(0), Some(0)), "{a}\n{b}");
+        let (da, db) = (done_ids(&a), done_ids(&b));
+        let mut all: Vec<i64> = da.iter().chain(&db).copied().collect();
+        all.sort();
+        assert_eq!(all, (1..=8).collect::<Vec<_>>(), "each job once:\n{a}\n{b}");
+        for job in util::jobs(&dir.store()) {
+            assert_eq!(
+                (job.state, job.attempts),
+                (JobState::Done, 1),
+                "job {}",
+                job.id
+            );
+        }
+    }
+}
+
+// A job that fails is retried a bounded number of times; the others finish.
+mod failure {
+    use super::*;
+
+    #[test]
+    fn a_failing_job_is_retried_then_failed_and_does_not_stop_the_others() {
+        let dir = Dir::new("failing-job");
+        dir.write("g.json", &grid("fail", 100, 400, "0.1, 1, \"inf\"", 1));
+        dir.ok(&["plan", "g.json"]);
+        let sql = "UPDATE jobs SET scene = json_set(scene, '$.n', 1) WHERE id = 2";
+        assert_eq!(dir.raw().execute(sql, []).unwrap(), 1);
+        let run = dir.sweep(&["run", "--workers", "1", "--max-attempts", "2"]);
+        assert_eq!(run.code, Some(1), "{run}");
+        let error = "stored scene is invalid: n: expected an integer ≥ 2, got 1";
+        util::assert_text(
+            &format!(
+                "warning: job 2: failed (attempt 1 of 2), will be retried: {error}
+warning: job 2: failed for good after 2 attempts: {error}
+error: 1 job failed after 2 attempts; see `sweep status`
+"
+            ),
+            &run.stderr,
+        );
+        let mut done = done_ids(&run);
+        done.sort();
+        assert_eq!(done, [1, 3], "{run}");
+        let jobs = util::jobs(&dir.store());
+        assert_eq!((jobs[1].state, jobs[1].attempts), (JobState::Failed, 2));
+        assert_eq!(jobs[1].last_error.as_deref(), Some(error));
+        let status = dir.ok(&["status"]).stdout;
+        assert!(
+            status.contains(&format!("failed: job 2 after 2 attempts: {error}\n")),
+            "{status}"
+        );
+        // Nothing is left to retry: a second run has nothing to do.
+        let again = dir.ok(&["run", "--workers", "1", "--max-attempts", "2"]);
+        assert!(done_ids(&again).is_empty(), "{again}");
+    }
+}
