@@ -176,40 +176,40 @@ pub struct BenchArgs {
 #[derive(Debug, Args)]
 pub struct SimArgs {
     /// Number of spheres N (≥ 2).
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
     pub n: usize,
     /// Volume fraction φ, in (0, 0.74).
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
     pub phi: f64,
     /// Normal coefficient of restitution e, in [0, 1].
-    #[arg(long, default_value_t = 0.9)]
+    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true)]
     pub e: f64,
     /// Sticking tangential restitution β0, in [−1, 1].
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub beta0: f64,
     /// Coulomb friction μ ≥ 0, or `inf` for the constant-β model.
-    #[arg(long, default_value = "inf", value_parser = parse_mu)]
+    #[arg(long, default_value = "inf", value_parser = parse_mu, allow_negative_numbers = true)]
     pub mu: f64,
     /// Shear rate γ ≥ 0 (0: no shear, homogeneous cooling or equilibrium).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub shear: f64,
     /// Run length in collisions per particle (2 × collisions / N).
-    #[arg(long, default_value_t = 2000.0)]
+    #[arg(long, default_value_t = 2000.0, allow_negative_numbers = true)]
     pub collisions: f64,
     /// Collisions per particle discarded as transient before statistics are taken.
-    #[arg(long, default_value_t = 500.0)]
+    #[arg(long, default_value_t = 500.0, allow_negative_numbers = true)]
     pub discard: f64,
     /// Seed of the random initial state.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Reduced moment of inertia 4I/(m d²), in (0, 2/3]; 0.4 is a solid sphere.
-    #[arg(long, default_value_t = 0.4)]
+    #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]
     pub inertia: f64,
     /// TC-model duration: a collision within this time of a sphere's previous one is elastic.
-    #[arg(long, default_value_t = 1e-6)]
+    #[arg(long, default_value_t = 1e-6, allow_negative_numbers = true)]
     pub tc: f64,
     /// Cell edge of the neighbour grid in diameters (≥ 1); chosen for the density if absent.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub cell_size: Option<f64>,
     /// Comma-separated observables to measure, or `all` (default: T, theta, ratio, lambda,
     /// kurtosis.Cx, kurtosis.Omz, collision_frequency).
@@ -224,7 +224,7 @@ pub struct SimArgs {
     #[arg(long, default_value = "profile", value_parser = ["profile", "cells"])]
     pub vdf_reference: String,
     /// Statistics cells per side (Fig. 2 PDFs and the Eq. 17 means).
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
     pub stat_cells: usize,
 }
 

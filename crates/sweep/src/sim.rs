@@ -15,9 +15,7 @@ use crate::error::UsageError;
 /// Builds the scene of the flags; a bad value is a usage error naming the flag.
 pub fn scene_of(a: &SimArgs) -> Result<Scene, UsageError> {
     let observables = match &a.observables {
-        Some(list) => {
-            ObservableSet::parse_list(list).map_err(|e| UsageError::flag("observables", e))?
-        }
+        Some(list) => ObservableSet::parse_list(list).map_err(|e| UsageError(format!("--{e}")))?,
         None => Vec::new(),
     };
     let mut targets = BTreeMap::new();

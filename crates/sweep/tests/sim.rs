@@ -1,0 +1,154 @@
+//! `sweep sim`: the JSON interface of one scene from flags, its errors, and reproducibility.
+
+use std::process::Command;
+
+use serde_json::Value;
+
+fn sim(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_sweep"))
+        .arg("sim")
+        .args(args)
+        .output()
+        .expect("run sweep sim");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+const SMALL: &[&str] = &[
+    "--n",
+    "60",
+    "--phi",
+    "0.02",
+    "--e",
+    "0.9",
+    "--beta0",
+    "0",
+    "--mu",
+    "0.1",
+    "--collisions",
+    "300",
+    "--discard",
+    "100",
+    "--seed",
+    "7",
+];
+
+/// Everything but the wall-clock fields.
+fn without_wall(mut v: Value) -> Value {
+    let run = v["run"].as_object_mut().unwrap();
+    run.remove("wall_s");
+    run.remove("collisions_per_s");
+    for p in v["series"].as_array_mut().unwrap() {
+        p.as_object_mut().unwrap().remove("wall_s");
+    }
+    v
+}
+
+#[test]
+fn prints_the_documented_json_and_repeats_itself() {
+    let (code, out, err) = sim(SMALL);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    for key in ["scene", "run", "stats", "conservation", "curves", "series"] {
+        assert!(v.get(key).is_some(), "no {key}");
+    }
+    for key in [
+        "collisions_per_particle",
+        "collisions",
+        "events",
+        "wall_s",
+        "collisions_per_s",
+        "steady",
+        "tc_collisions",
+    ] {
+        assert!(v["run"].get(key).is_some(), "no run.{key}");
+    }
+    assert_eq!(v["run"]["collisions"], 60 * 300 / 2);
+    for stat in [
+        "T",
+        "theta",
+        "ratio",
+        "lambda",
+        "kurtosis.Cx",
+        "kurtosis.Omz",
+        "collision_frequency",
+    ] {
+        let s = &v["stats"][stat];
+        assert!(
+            s["mean"].is_f64() && s["stderr"].is_f64() && s["blocks"].is_u64(),
+            "{stat}: {s}"
+        );
+    }
+    assert_eq!(v["scene"]["mu"], 0.1);
+    let (_, again, _) = sim(SMALL);
+    assert_eq!(
+        without_wall(v),
+        without_wall(serde_json::from_str(&again).unwrap())
+    );
+}
+
+#[test]
+fn infinite_friction_and_all_observables() {
+    let mut args = SMALL.to_vec();
+    args[9] = "inf";
+    args.extend(["--observables", "all"]);
+    let (code, out, err) = sim(&args);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["scene"]["mu"], "inf");
+    for curve in [
+        "vdf",
+        "dev",
+        "tail",
+        "cells",
+        "profile",
+        "gr",
+        "corr.CxCx",
+        "corr.OmzOmz",
+        "evolution",
+    ] {
+        let c = &v["curves"][curve];
+        assert!(
+            c["x"].as_array().is_some_and(|x| !x.is_empty()),
+            "curve {curve}"
+        );
+    }
+    for stat in [
+        "alpha.Cx",
+        "delta.Omz",
+        "pressure.xy",
+        "viscosity",
+        "N1",
+        "dissipation_rate",
+        "sliding_fraction",
+    ] {
+        assert!(v["stats"].get(stat).is_some(), "no {stat}");
+    }
+    assert!(v["series"].as_array().is_some_and(|s| s.len() >= 2));
+}
+
+#[test]
+fn bad_flags_name_the_flag_and_exit_2() {
+    for (args, needle) in [
+        (vec!["--e", "1.1"], "--e"),
+        (vec!["--beta0", "-1.5"], "--beta0"),
+        (vec!["--phi", "0.74"], "--phi"),
+        (vec!["--n", "1"], "--n"),
+        (vec!["--mu", "-1"], "--mu"),
+        (vec!["--mu", "abc"], "--mu"),
+        (vec!["--observables", "foo"], "--observables"),
+        (vec!["--target", "lambda"], "--target"),
+    ] {
+        let (code, out, err) = sim(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(out.is_empty(), "{args:?} printed {out}");
+        let first = err.lines().next().unwrap_or("");
+        assert!(
+            first.starts_with("error:") && first.contains(needle),
+            "{args:?}: {err}"
+        );
+    }
+}
