@@ -27,6 +27,8 @@ pub enum Command {
     /// A statistic ± its standard error against a parameter, one series per combination of
     /// the other parameters that vary, replicas combined.
     Query(QueryArgs),
+    /// Draw a statistic against a parameter (like query) or one job's curve, as SVG.
+    Plot(PlotArgs),
     /// Every job with its sweeps, scene, state, attempts and results, for pandas.
     Export(ExportArgs),
     /// A first try: plan the quick sweep, run it and print Λ(μ) (plan, run, query in one).
@@ -38,7 +40,7 @@ pub enum Command {
 }
 
 /// The store, shared by every subcommand that uses one.
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, Args)]
 pub struct DbArgs {
     /// The store file (SQLite); `sweep plan` creates it if missing.
     #[arg(long, value_name = "PATH", default_value = "sweep.db")]
@@ -112,6 +114,32 @@ pub struct QueryArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = QueryFormat::Table)]
     pub format: QueryFormat,
+    #[command(flatten)]
+    pub db: DbArgs,
+}
+
+/// `sweep plot`.
+#[derive(Debug, Args)]
+pub struct PlotArgs {
+    /// A statistic (with --by), or a curve of one job (with --job): vdf, dev, tail, gr,
+    /// corr.CxCx, profile, cells, evolution.
+    pub what: String,
+    /// The scene parameter on the horizontal axis of a statistic (log axis for mu; mu = inf
+    /// drawn at the right).
+    #[arg(long, value_name = "PARAM")]
+    pub by: Option<String>,
+    /// The job whose curve to draw (ids as in `sweep export`).
+    #[arg(long, value_name = "ID")]
+    pub job: Option<i64>,
+    /// Only jobs whose parameter KEY equals VALUE (repeatable).
+    #[arg(long = "where", value_name = "KEY=VALUE")]
+    pub filters: Vec<String>,
+    /// Only the jobs of this sweep.
+    #[arg(long, value_name = "NAME")]
+    pub sweep: Option<String>,
+    /// The figure file (.svg).
+    #[arg(short = 'o', long, value_name = "FILE.svg")]
+    pub output: PathBuf,
     #[command(flatten)]
     pub db: DbArgs,
 }

@@ -14,6 +14,7 @@ mod export;
 mod grid;
 mod outcome;
 mod plan;
+mod plot;
 mod progress;
 mod query;
 mod run;
@@ -40,6 +41,7 @@ fn main() -> ExitCode {
         Command::Run(a) => run::run(a),
         Command::Status(a) => status::run(a),
         Command::Query(a) => query::run(a),
+        Command::Plot(a) => plot::run(a),
         Command::Export(a) => export::run(a),
         Command::Demo(a) => demo::run(a),
     };

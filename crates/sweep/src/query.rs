@@ -74,15 +74,29 @@ struct Point {
 }
 
 /// Replicas combined.
-struct Row {
-    key: Vec<Param>,
-    x: Param,
-    mean: f64,
-    stderr: f64,
-    replicas: usize,
-    steady: usize,
-    cpp: f64,
-    wall_s: f64,
+pub(crate) struct Row {
+    /// Values of the varying parameters other than `by` (the series).
+    pub key: Vec<Param>,
+    /// Value of `by`.
+    pub x: Param,
+    pub mean: f64,
+    pub stderr: f64,
+    pub replicas: usize,
+    /// How many replicas were steady.
+    pub steady: usize,
+    pub cpp: f64,
+    pub wall_s: f64,
+}
+
+/// The rows of a query: one per point, replicas combined, sorted by series then `by`.
+pub(crate) struct Collected {
+    /// The parameter on the horizontal axis.
+    pub by: String,
+    /// The other parameters that vary: one series per combination.
+    pub keys: Vec<String>,
+    /// The parameters that are the same for every row.
+    pub fixed: Vec<(String, Param)>,
+    pub rows: Vec<Row>,
 }
 
 fn order_all(a: &[Param], b: &[Param]) -> std::cmp::Ordering {
@@ -95,6 +109,26 @@ fn order_all(a: &[Param], b: &[Param]) -> std::cmp::Ordering {
 
 /// `sweep query`.
 pub fn run(args: &QueryArgs) -> Result<ExitCode> {
+    let c = collect(args)?;
+    let out = Output {
+        stat: &args.stat,
+        by: &c.by,
+        keys: &c.keys,
+        fixed: &c.fixed,
+        rows: &c.rows,
+    };
+    let text = match args.format {
+        QueryFormat::Table => out.table(),
+        QueryFormat::Csv => out.csv(),
+        QueryFormat::Json => out.json(),
+    };
+    use std::io::Write;
+    std::io::stdout().write_all(text.as_bytes())?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The rows of `STAT --by PARAM` over the done jobs (the `--format` of `args` is not used).
+pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
     let known = stats();
     if !known.contains(&args.stat) {
         return Err(UsageError(format!(
@@ -214,22 +248,12 @@ pub fn run(args: &QueryArgs) -> Result<ExitCode> {
         row.stderr = row.stderr.sqrt() / r;
     }
     rows.sort_by(|a, b| order_all(&a.key, &b.key).then_with(|| a.x.order(&b.x)));
-
-    let out = Output {
-        stat: &args.stat,
-        by: &by,
-        keys: &keys,
-        fixed: &fixed,
-        rows: &rows,
-    };
-    let text = match args.format {
-        QueryFormat::Table => out.table(),
-        QueryFormat::Csv => out.csv(),
-        QueryFormat::Json => out.json(),
-    };
-    use std::io::Write;
-    std::io::stdout().write_all(text.as_bytes())?;
-    Ok(ExitCode::SUCCESS)
+    Ok(Collected {
+        by,
+        keys,
+        fixed,
+        rows,
+    })
 }
 
 struct Output<'a> {

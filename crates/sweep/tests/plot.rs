@@ -1,0 +1,65 @@
+//! `sweep plot`: figures of a statistic against a parameter and of one job's curves, as SVG.
+
+use std::process::Command;
+
+fn sweep(dir: &std::path::Path, args: &[&str]) -> (i32, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_sweep"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run sweep");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn draws_series_and_curves() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("sweep-plot");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("g.json"),
+        r#"{"version": 1, "name": "p", "base": {"n": 80, "phi": 0.02, "e": 0.8, "beta0": 0,
+            "collisions": 300, "discard": 100},
+            "grid": {"mu": [0.1, 1, "inf"]}, "observables": ["T", "lambda", "vdf", "gr", "profile"]}"#,
+    )
+    .unwrap();
+    assert_eq!(sweep(&dir, &["plan", "g.json"]).0, 0);
+    let (code, err) = sweep(&dir, &["run", "--workers", "2"]);
+    assert_eq!(code, 0, "{err}");
+
+    let (code, err) = sweep(&dir, &["plot", "lambda", "--by", "mu", "-o", "lambda.svg"]);
+    assert_eq!(code, 0, "{err}");
+    let svg = std::fs::read_to_string(dir.join("lambda.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    for text in ["Λ against μ", "∞", "0.10", "1.0"] {
+        assert!(svg.contains(text), "no {text} in the figure");
+    }
+    for curve in ["vdf", "gr", "profile"] {
+        let file = format!("{curve}.svg");
+        let (code, err) = sweep(&dir, &["plot", curve, "--job", "1", "-o", &file]);
+        assert_eq!(code, 0, "{curve}: {err}");
+        let svg = std::fs::read_to_string(dir.join(&file)).unwrap();
+        assert!(svg.contains(&format!("{curve} of job 1")), "{curve}");
+    }
+    // Bad requests: exit 2 with the reason, no file.
+    for (args, needle) in [
+        (vec!["plot", "lambda", "--by", "mu", "-o", "x.png"], ".svg"),
+        (
+            vec!["plot", "nope", "--job", "1", "-o", "n.svg"],
+            "no curve",
+        ),
+        (vec!["plot", "lambda", "-o", "n.svg"], "--by"),
+        (
+            vec!["plot", "lambda", "--by", "nope", "-o", "n.svg"],
+            "unknown parameter",
+        ),
+    ] {
+        let (code, err) = sweep(&dir, &args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    assert!(!dir.join("x.png").exists() && !dir.join("n.svg").exists());
+}
