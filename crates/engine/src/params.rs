@@ -111,6 +111,10 @@ fn default_tc() -> f64 {
     1e-6
 }
 
+/// Fewest spheres per statistics cell (on average) when the velocity distributions are taken
+/// about the cell means.
+pub const MIN_PER_STAT_CELL: f64 = 8.0;
+
 /// Largest volume fraction accepted: just below close packing `π/(3√2) ≈ 0.7405`.
 pub const PHI_MAX: f64 = 0.74;
 
@@ -194,6 +198,17 @@ impl Scene {
                 self.stat_cells as f64,
                 "an integer in [1, 64]",
             ));
+        }
+        // Cell-wise means of a handful of spheres subtract much of each sphere's own velocity
+        // and distort the distributions (κ ≈ 3.6 for a Maxwellian gas at two per cell).
+        if self.vdf_reference == VdfReference::Cells
+            && (self.n as f64) < MIN_PER_STAT_CELL * (self.stat_cells as f64).powi(3)
+        {
+            return Err(SceneError::OutOfRange {
+                field: "stat_cells",
+                value: self.stat_cells.to_string(),
+                expected: "at most (n/8)^(1/3) cells per side with vdf_reference = cells (≥ 8 spheres per cell)",
+            });
         }
         if !(1..=1000).contains(&self.profile_bins) {
             return Err(bad(
@@ -340,6 +355,23 @@ mod tests {
         let mut bad = s;
         bad.mu = -1.0;
         assert!(bad.validate().unwrap_err().to_string().contains("mu"));
+    }
+
+    #[test]
+    fn cell_referenced_distributions_need_spheres_in_every_cell() {
+        let mut s = Scene::new(1000, 0.01, 0.9, 0.0, 1.0);
+        s.vdf_reference = VdfReference::Cells;
+        s.stat_cells = 8; // ~2 spheres per cell
+        assert!(s
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("stat_cells"));
+        s.stat_cells = 4; // ~16
+        s.validate().unwrap();
+        s.vdf_reference = VdfReference::Profile;
+        s.stat_cells = 8; // the cell PDFs alone are fine with few per cell
+        s.validate().unwrap();
     }
 
     #[test]
