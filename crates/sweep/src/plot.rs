@@ -3,8 +3,9 @@
 //! `sweep plot CURVE --job ID -o FILE.svg` draws one job's curve (`vdf` on a log scale against
 //! the Gaussian, `dev`, `tail`, `gr`, `corr.CxCx`, `profile`, `cells`, `evolution`).
 //!
-//! Only SVG is written: it needs no fonts on the machine, and converts to PNG with any SVG
-//! tool (`rsvg-convert -o fig.png fig.svg`).
+//! The figure is drawn as SVG (plotters), written as is for `.svg` or rendered to `.png` by
+//! resvg with the system's fonts; it is written to a temporary file and renamed, so a failed
+//! plot leaves nothing half-written.
 
 use std::path::Path;
 use std::process::ExitCode;
@@ -74,15 +75,61 @@ fn symbol(name: &str) -> String {
 
 fn check_output(path: &Path) -> Result<(), UsageError> {
     match path.extension().and_then(|e| e.to_str()) {
-        Some("svg") => Ok(()),
+        Some("svg" | "png") => Ok(()),
         _ => Err(UsageError::flag(
             "output",
             format!(
-                "{}: only .svg is written (convert to PNG with rsvg-convert)",
+                "{}: expected a file name ending in .svg or .png",
                 path.display()
             ),
         )),
     }
+}
+
+type Root<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
+
+/// Draws with `draw` and writes the figure to `out` as SVG or PNG.
+fn render(out: &Path, draw: impl FnOnce(Root<'_>) -> Result<()>) -> Result<()> {
+    let mut svg = String::new();
+    draw(SVGBackend::with_string(&mut svg, SIZE).into_drawing_area())?;
+    let bytes = if out.extension().and_then(|e| e.to_str()) == Some("png") {
+        let mut opt = resvg::usvg::Options::default();
+        opt.fontdb_mut().load_system_fonts();
+        let sans = opt
+            .fontdb
+            .faces()
+            .find(|f| f.families.iter().any(|(n, _)| n.contains("Sans")))
+            .map(|f| f.families[0].0.clone());
+        match sans {
+            Some(family) => {
+                opt.fontdb_mut().set_sans_serif_family(family.clone());
+                opt.font_family = family;
+            }
+            None if opt.fontdb.is_empty() => {
+                eprintln!(
+                    "warning: no system fonts found; the PNG has no text (write .svg instead)"
+                );
+            }
+            None => {}
+        }
+        let tree = resvg::usvg::Tree::from_str(&svg, &opt).context("rendering the figure")?;
+        let size = tree.size().to_int_size();
+        let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height())
+            .context("allocating the image")?;
+        pixmap.fill(resvg::tiny_skia::Color::WHITE);
+        resvg::render(
+            &tree,
+            resvg::tiny_skia::Transform::default(),
+            &mut pixmap.as_mut(),
+        );
+        pixmap.encode_png().context("encoding the PNG")?
+    } else {
+        svg.into_bytes()
+    };
+    let tmp = out.with_extension("partial");
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, out).with_context(|| format!("writing {}", out.display()))?;
+    Ok(())
 }
 
 /// `sweep plot`.
@@ -180,123 +227,126 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
         (0.0, 1.0)
     };
 
-    let root = SVGBackend::new(&a.output, SIZE).into_drawing_area();
-    root.fill(&WHITE)?;
-    // The fields every grid sets, and the others where they differ from the default.
-    let required = crate::grid::required_fields();
-    let defaults = crate::scene::params(&granular_engine::Scene::new(2, 0.01, 1.0, -1.0, 0.0));
-    let fixed: Vec<String> = c
-        .fixed
-        .iter()
-        .filter(|(k, v)| required.contains(k) || defaults.get(k) != Some(v))
-        .map(|(k, v)| format!("{}={}", symbol(k), v.show()))
-        .collect();
-    let caption = format!("{} against {}", symbol(&a.what), symbol(by));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(caption, ("sans-serif", 24))
-        .margin(16)
-        .x_label_area_size(48)
-        .y_label_area_size(70)
-        .build_cartesian_2d(x_min..x_max, y0..y1)?;
-    let inf_at = axis.inf_at;
-    let x_fmt = move |u: &f64| {
-        if has_inf && *u > inf_at - 0.1 * span {
-            String::new()
-        } else if log {
-            crate::table::fmt_sig(10f64.powf(*u), 2)
-        } else {
-            crate::table::fmt_sig(*u, 3)
-        }
-    };
-    let mut mesh = chart.configure_mesh();
-    mesh.x_desc(symbol(by))
-        .y_desc(symbol(&a.what))
-        .x_label_formatter(&x_fmt)
-        .light_line_style(WHITE.mix(0.0));
-    mesh.draw()?;
-    if has_inf {
-        // μ = ∞ (the constant-β model) sits apart, at the right.
-        let at = (inf_at - 0.05 * span, y0 + 0.05 * (y1 - y0));
-        chart.draw_series(std::iter::once(Text::new(
-            format!("{} = ∞", symbol(by)),
-            at,
-            ("sans-serif", 16),
-        )))?;
-    }
-    // One series per combination of the other varying parameters.
-    let mut series: Vec<(Vec<Param>, Vec<&query::Row>)> = Vec::new();
-    for r in &c.rows {
-        match series.iter_mut().find(|(k, _)| *k == r.key) {
-            Some((_, v)) => v.push(r),
-            None => series.push((r.key.clone(), vec![r])),
-        }
-    }
-    for (i, (key, rows)) in series.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
-        let label = if c.keys.is_empty() {
-            symbol(&a.what)
-        } else {
-            c.keys
-                .iter()
-                .zip(key)
-                .map(|(k, v)| format!("{}={}", symbol(k), v.show()))
-                .collect::<Vec<_>>()
-                .join(" ")
-        };
-        let pts: Vec<(f64, f64, f64, bool)> = rows
+    let mut n_series = 0;
+    render(&a.output, |root| {
+        root.fill(&WHITE)?;
+        // The fields every grid sets, and the others where they differ from the default.
+        let required = crate::grid::required_fields();
+        let defaults = crate::scene::params(&granular_engine::Scene::new(2, 0.01, 1.0, -1.0, 0.0));
+        let fixed: Vec<String> = c
+            .fixed
             .iter()
-            .filter_map(|r| {
-                axis.of(&r.x).map(|x| {
-                    (
-                        x,
-                        r.mean,
-                        r.stderr,
-                        matches!(r.x, Param::Num(v) if v.is_infinite()),
-                    )
-                })
-            })
-            .filter(|p| p.1.is_finite())
+            .filter(|(k, v)| required.contains(k) || defaults.get(k) != Some(v))
+            .map(|(k, v)| format!("{}={}", symbol(k), v.show()))
             .collect();
-        let line: Vec<(f64, f64)> = pts.iter().filter(|p| !p.3).map(|p| (p.0, p.1)).collect();
+        let caption = format!("{} against {}", symbol(&a.what), symbol(by));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(caption, ("sans-serif", 24))
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x_min..x_max, y0..y1)?;
+        let inf_at = axis.inf_at;
+        let x_fmt = move |u: &f64| {
+            if has_inf && *u > inf_at - 0.1 * span {
+                String::new()
+            } else if log {
+                crate::table::fmt_sig(10f64.powf(*u), 2)
+            } else {
+                crate::table::fmt_sig(*u, 3)
+            }
+        };
+        let mut mesh = chart.configure_mesh();
+        mesh.x_desc(symbol(by))
+            .y_desc(symbol(&a.what))
+            .x_label_formatter(&x_fmt)
+            .light_line_style(WHITE.mix(0.0));
+        mesh.draw()?;
+        if has_inf {
+            // μ = ∞ (the constant-β model) sits apart, at the right.
+            let at = (inf_at - 0.05 * span, y0 + 0.05 * (y1 - y0));
+            chart.draw_series(std::iter::once(Text::new(
+                format!("{} = ∞", symbol(by)),
+                at,
+                ("sans-serif", 16),
+            )))?;
+        }
+        // One series per combination of the other varying parameters.
+        let mut series: Vec<(Vec<Param>, Vec<&query::Row>)> = Vec::new();
+        for r in &c.rows {
+            match series.iter_mut().find(|(k, _)| *k == r.key) {
+                Some((_, v)) => v.push(r),
+                None => series.push((r.key.clone(), vec![r])),
+            }
+        }
+        for (i, (key, rows)) in series.iter().enumerate() {
+            let color = Palette99::pick(i).to_rgba();
+            let label = if c.keys.is_empty() {
+                symbol(&a.what)
+            } else {
+                c.keys
+                    .iter()
+                    .zip(key)
+                    .map(|(k, v)| format!("{}={}", symbol(k), v.show()))
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            };
+            let pts: Vec<(f64, f64, f64, bool)> = rows
+                .iter()
+                .filter_map(|r| {
+                    axis.of(&r.x).map(|x| {
+                        (
+                            x,
+                            r.mean,
+                            r.stderr,
+                            matches!(r.x, Param::Num(v) if v.is_infinite()),
+                        )
+                    })
+                })
+                .filter(|p| p.1.is_finite())
+                .collect();
+            let line: Vec<(f64, f64)> = pts.iter().filter(|p| !p.3).map(|p| (p.0, p.1)).collect();
+            chart
+                .draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))?
+                .label(label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+            chart.draw_series(
+                line.iter()
+                    .map(|&(x, y)| Circle::new((x, y), 4, color.filled())),
+            )?;
+            chart.draw_series(pts.iter().filter(|p| p.3).map(|&(x, y, _, _)| {
+                Rectangle::new(
+                    [
+                        (x - 0.012 * span, y - 0.012 * (y1 - y0)),
+                        (x + 0.012 * span, y + 0.012 * (y1 - y0)),
+                    ],
+                    color.filled(),
+                )
+            }))?;
+            chart.draw_series(pts.iter().filter(|p| p.2.is_finite()).map(|&(x, y, e, _)| {
+                ErrorBar::new_vertical(x, y - e, y, y + e, color.stroke_width(1), 8)
+            }))?;
+        }
         chart
-            .draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))?
-            .label(label)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
-        chart.draw_series(
-            line.iter()
-                .map(|&(x, y)| Circle::new((x, y), 4, color.filled())),
-        )?;
-        chart.draw_series(pts.iter().filter(|p| p.3).map(|&(x, y, _, _)| {
-            Rectangle::new(
-                [
-                    (x - 0.012 * span, y - 0.012 * (y1 - y0)),
-                    (x + 0.012 * span, y + 0.012 * (y1 - y0)),
-                ],
-                color.filled(),
-            )
-        }))?;
-        chart.draw_series(pts.iter().filter(|p| p.2.is_finite()).map(|&(x, y, e, _)| {
-            ErrorBar::new_vertical(x, y - e, y, y + e, color.stroke_width(1), 8)
-        }))?;
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
-    root.draw(&Text::new(
-        format!("fixed: {}", fixed.join("  ")),
-        (16, SIZE.1 as i32 - 18),
-        ("sans-serif", 13),
-    ))?;
-    root.present()
-        .with_context(|| format!("writing {}", a.output.display()))?;
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()?;
+        root.draw(&Text::new(
+            format!("fixed: {}", fixed.join("  ")),
+            (16, SIZE.1 as i32 - 18),
+            ("sans-serif", 13),
+        ))?;
+        root.present()?;
+        n_series = series.len();
+        Ok(())
+    })?;
     eprintln!(
         "wrote {}: {} series, {} points",
         a.output.display(),
-        series.len(),
+        n_series,
         c.rows.len()
     );
     Ok(ExitCode::SUCCESS)
@@ -317,136 +367,139 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
     let curve: StoredCurve = serde_json::from_str(&stored.payload)
         .with_context(|| format!("curve {} of job {}", a.what, job.0))?;
     let log_y = a.what == "vdf";
-    let root = SVGBackend::new(&a.output, SIZE).into_drawing_area();
-    root.fill(&WHITE)?;
-    let columns: Vec<&String> = curve.y.keys().collect();
-    let panels = if a.what == "profile" || a.what == "cells" || a.what == "evolution" {
-        columns.len().max(1)
-    } else {
-        1
-    };
-    let areas = if panels == 1 {
-        vec![root.clone()]
-    } else {
-        root.split_evenly((panels.div_ceil(2), 2))
-    };
-    for (p, area) in areas.iter().enumerate().take(panels) {
-        let cols: Vec<&String> = if panels == 1 {
-            columns.clone()
+    render(&a.output, |root| {
+        root.fill(&WHITE)?;
+        let columns: Vec<&String> = curve.y.keys().collect();
+        let panels = if a.what == "profile" || a.what == "cells" || a.what == "evolution" {
+            columns.len().max(1)
         } else {
-            vec![columns[p]]
+            1
         };
-        let ty = |v: f64| {
-            if log_y {
-                (v > 0.0).then(|| v.log10())
-            } else {
-                Some(v)
-            }
-        };
-        let mut pts: Vec<Vec<(f64, f64, f64)>> = Vec::new();
-        for col in &cols {
-            let y = &curve.y[*col];
-            let e = curve.err.get(*col);
-            pts.push(
-                curve
-                    .x
-                    .iter()
-                    .zip(y)
-                    .enumerate()
-                    .filter_map(|(k, (x, y))| {
-                        let (x, y) = ((*x)?, (*y)?);
-                        let err = e
-                            .and_then(|e| e.get(k).copied().flatten())
-                            .unwrap_or(f64::NAN);
-                        ty(y).map(|yy| (x, yy, err))
-                    })
-                    .filter(|p| p.0.is_finite() && p.1.is_finite())
-                    .collect(),
-            );
-        }
-        let all: Vec<&(f64, f64, f64)> = pts.iter().flatten().collect();
-        if all.is_empty() {
-            continue;
-        }
-        let (x0, x1) = all
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
-                (l.min(p.0), h.max(p.0))
-            });
-        let reach = |p: &(f64, f64, f64)| if log_y || !p.2.is_finite() { 0.0 } else { p.2 };
-        let (y0, y1) = all
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
-                (l.min(p.1 - reach(p)), h.max(p.1 + reach(p)))
-            });
-        let (ypad, xpad) = (((y1 - y0) * 0.08).max(1e-9), ((x1 - x0) * 0.02).max(1e-9));
-        let title = if panels == 1 {
-            format!("{} of job {}", a.what, job.0)
+        let areas = if panels == 1 {
+            vec![root.clone()]
         } else {
-            format!("{} of job {}: {}", a.what, job.0, cols[0])
+            root.split_evenly((panels.div_ceil(2), 2))
         };
-        let mut chart = ChartBuilder::on(area)
-            .caption(title, ("sans-serif", if panels == 1 { 22 } else { 16 }))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(64)
-            .build_cartesian_2d((x0 - xpad)..(x1 + xpad), (y0 - ypad)..(y1 + ypad))?;
-        let y_fmt = move |v: &f64| {
-            if log_y {
-                crate::table::fmt_sig(10f64.powf(*v), 2)
+        for (p, area) in areas.iter().enumerate().take(panels) {
+            let cols: Vec<&String> = if panels == 1 {
+                columns.clone()
             } else {
-                crate::table::fmt_sig(*v, 3)
+                vec![columns[p]]
+            };
+            let ty = |v: f64| {
+                if log_y {
+                    (v > 0.0).then(|| v.log10())
+                } else {
+                    Some(v)
+                }
+            };
+            let mut pts: Vec<Vec<(f64, f64, f64)>> = Vec::new();
+            for col in &cols {
+                let y = &curve.y[*col];
+                let e = curve.err.get(*col);
+                pts.push(
+                    curve
+                        .x
+                        .iter()
+                        .zip(y)
+                        .enumerate()
+                        .filter_map(|(k, (x, y))| {
+                            let (x, y) = ((*x)?, (*y)?);
+                            let err = e
+                                .and_then(|e| e.get(k).copied().flatten())
+                                .unwrap_or(f64::NAN);
+                            ty(y).map(|yy| (x, yy, err))
+                        })
+                        .filter(|p| p.0.is_finite() && p.1.is_finite())
+                        .collect(),
+                );
             }
-        };
-        chart
-            .configure_mesh()
-            .x_desc(curve.x_name.as_str())
-            .y_desc(if log_y { "P(x)" } else { cols[0].as_str() })
-            .y_label_formatter(&y_fmt)
-            .draw()?;
-        if log_y {
-            // The unit Gaussian φ(x) of Eq. 18.
-            let gauss: Vec<(f64, f64)> = (0..=400)
-                .map(|k| x0 + (x1 - x0) * k as f64 / 400.0)
-                .map(|x| {
-                    (
-                        x,
-                        (-0.5 * x * x - 0.5 * (2.0 * std::f64::consts::PI).ln())
-                            / std::f64::consts::LN_10,
-                    )
-                })
-                .filter(|p| p.1 >= y0 - ypad)
-                .collect();
-            chart
-                .draw_series(LineSeries::new(gauss, BLACK.stroke_width(1)))?
-                .label("Gaussian")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-        }
-        for (i, (col, ps)) in cols.iter().zip(&pts).enumerate() {
-            let color = Palette99::pick(i).to_rgba();
-            chart
-                .draw_series(
-                    ps.iter()
-                        .map(|&(x, y, _)| Circle::new((x, y), 2, color.filled())),
-                )?
-                .label(col.as_str())
-                .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
-            if !log_y {
-                chart.draw_series(ps.iter().filter(|p| p.2.is_finite()).map(|&(x, y, e)| {
-                    ErrorBar::new_vertical(x, y - e, y, y + e, color.stroke_width(1), 4)
-                }))?;
+            let all: Vec<&(f64, f64, f64)> = pts.iter().flatten().collect();
+            if all.is_empty() {
+                continue;
             }
-        }
-        if panels == 1 {
+            let (x0, x1) = all
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+                    (l.min(p.0), h.max(p.0))
+                });
+            let reach = |p: &(f64, f64, f64)| if log_y || !p.2.is_finite() { 0.0 } else { p.2 };
+            let (y0, y1) = all
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
+                    (l.min(p.1 - reach(p)), h.max(p.1 + reach(p)))
+                });
+            let (ypad, xpad) = (((y1 - y0) * 0.08).max(1e-9), ((x1 - x0) * 0.02).max(1e-9));
+            let title = if panels == 1 {
+                format!("{} of job {}", a.what, job.0)
+            } else {
+                format!("{} of job {}: {}", a.what, job.0, cols[0])
+            };
+            let mut chart = ChartBuilder::on(area)
+                .caption(title, ("sans-serif", if panels == 1 { 22 } else { 16 }))
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(64)
+                .build_cartesian_2d((x0 - xpad)..(x1 + xpad), (y0 - ypad)..(y1 + ypad))?;
+            let y_fmt = move |v: &f64| {
+                if log_y {
+                    crate::table::fmt_sig(10f64.powf(*v), 2)
+                } else {
+                    crate::table::fmt_sig(*v, 3)
+                }
+            };
             chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
+                .configure_mesh()
+                .x_desc(curve.x_name.as_str())
+                .y_desc(if log_y { "P(x)" } else { cols[0].as_str() })
+                .y_label_formatter(&y_fmt)
                 .draw()?;
+            if log_y {
+                // The unit Gaussian φ(x) of Eq. 18.
+                let gauss: Vec<(f64, f64)> = (0..=400)
+                    .map(|k| x0 + (x1 - x0) * k as f64 / 400.0)
+                    .map(|x| {
+                        (
+                            x,
+                            (-0.5 * x * x - 0.5 * (2.0 * std::f64::consts::PI).ln())
+                                / std::f64::consts::LN_10,
+                        )
+                    })
+                    .filter(|p| p.1 >= y0 - ypad)
+                    .collect();
+                chart
+                    .draw_series(LineSeries::new(gauss, BLACK.stroke_width(1)))?
+                    .label("Gaussian")
+                    .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+            }
+            for (i, (col, ps)) in cols.iter().zip(&pts).enumerate() {
+                let color = Palette99::pick(i).to_rgba();
+                chart
+                    .draw_series(
+                        ps.iter()
+                            .map(|&(x, y, _)| Circle::new((x, y), 2, color.filled())),
+                    )?
+                    .label(col.as_str())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
+                if !log_y {
+                    chart.draw_series(ps.iter().filter(|p| p.2.is_finite()).map(
+                        |&(x, y, e)| {
+                            ErrorBar::new_vertical(x, y - e, y, y + e, color.stroke_width(1), 4)
+                        },
+                    ))?;
+                }
+            }
+            if panels == 1 {
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.8))
+                    .border_style(BLACK)
+                    .draw()?;
+            }
         }
-    }
-    root.present()
-        .with_context(|| format!("writing {}", a.output.display()))?;
+        root.present()?;
+        Ok(())
+    })?;
     eprintln!("wrote {}: {} of job {}", a.output.display(), a.what, job.0);
     Ok(ExitCode::SUCCESS)
 }

@@ -44,9 +44,17 @@ fn draws_series_and_curves() {
         let svg = std::fs::read_to_string(dir.join(&file)).unwrap();
         assert!(svg.contains(&format!("{curve} of job 1")), "{curve}");
     }
+    // PNG: the same figure rendered.
+    let (code, err) = sweep(&dir, &["plot", "lambda", "--by", "mu", "-o", "lambda.png"]);
+    assert_eq!(code, 0, "{err}");
+    let png = std::fs::read(dir.join("lambda.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG\r\n\x1a\n") && png.len() > 10_000);
     // Bad requests: exit 2 with the reason, no file.
     for (args, needle) in [
-        (vec!["plot", "lambda", "--by", "mu", "-o", "x.png"], ".svg"),
+        (
+            vec!["plot", "lambda", "--by", "mu", "-o", "x.pdf"],
+            ".svg or .png",
+        ),
         (
             vec!["plot", "nope", "--job", "1", "-o", "n.svg"],
             "no curve",
@@ -61,5 +69,5 @@ fn draws_series_and_curves() {
         assert_eq!(code, 2, "{args:?}: {err}");
         assert!(err.contains(needle), "{args:?}: {err}");
     }
-    assert!(!dir.join("x.png").exists() && !dir.join("n.svg").exists());
+    assert!(!dir.join("x.pdf").exists() && !dir.join("n.svg").exists());
 }
