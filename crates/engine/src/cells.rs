@@ -445,6 +445,26 @@ mod tests {
         assert!(v.iter().all(|(c, _)| *c == 0));
     }
 
+    fn visited_general(
+        cells: &Cells,
+        c: [usize; 3],
+        scan: Scan,
+        bnd: &Boundary,
+    ) -> Vec<(u32, [i64; 3])> {
+        let mut out = Vec::new();
+        cells.for_each_neighbour_general(c, scan, bnd, 0.0, |cell, s, _| {
+            out.push((
+                cell,
+                [
+                    s[0].round() as i64,
+                    s[1].round() as i64,
+                    s[2].round() as i64,
+                ],
+            ));
+        });
+        out
+    }
+
     #[test]
     fn interior_offsets_match_the_general_scan() {
         let cells = Cells::new(6, 12.0, 1);
@@ -458,17 +478,7 @@ mod tests {
         for scan in scans {
             let c = [2, 3, 4];
             let mut fast = visited(&cells, c, scan, &bnd);
-            let mut general = Vec::new();
-            cells.for_each_neighbour_general(c, scan, &bnd, 0.0, |cell, s, _| {
-                general.push((
-                    cell,
-                    [
-                        s[0].round() as i64,
-                        s[1].round() as i64,
-                        s[2].round() as i64,
-                    ],
-                ));
-            });
+            let mut general = visited_general(&cells, c, scan, &bnd);
             fast.sort();
             general.sort();
             assert_eq!(fast, general, "{scan:?}");
@@ -490,17 +500,7 @@ mod tests {
             for scan in scans {
                 for c in [[0, 0, 0], [m - 1, 0, m - 1], [0, m - 1, m / 2]] {
                     let mut padded = visited(&cells, c, scan, &bnd);
-                    let mut general = Vec::new();
-                    cells.for_each_neighbour_general(c, scan, &bnd, 0.0, |cell, s, _| {
-                        general.push((
-                            cell,
-                            [
-                                s[0].round() as i64,
-                                s[1].round() as i64,
-                                s[2].round() as i64,
-                            ],
-                        ));
-                    });
+                    let mut general = visited_general(&cells, c, scan, &bnd);
                     padded.sort();
                     general.sort();
                     assert_eq!(padded, general, "m {m} {scan:?} {c:?}");

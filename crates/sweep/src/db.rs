@@ -27,6 +27,25 @@ pub fn open_existing(path: &Path) -> Result<Store> {
     Store::open(path).map_err(classify)
 }
 
+/// A store error of a `--sweep NAME` query: an unknown name is a usage error listing the
+/// sweeps the store has.
+pub fn sweep_error(store: &Store, e: StoreError) -> anyhow::Error {
+    match e {
+        StoreError::UnknownSweep(name) => {
+            let names: Vec<String> = match store.sweeps() {
+                Ok(list) => list.into_iter().map(|s| s.name).collect(),
+                Err(e) => return e.into(),
+            };
+            UsageError::flag(
+                "sweep",
+                format!("no sweep named \"{name}\" (known: {})", names.join(", ")),
+            )
+            .into()
+        }
+        other => other.into(),
+    }
+}
+
 fn classify(e: StoreError) -> anyhow::Error {
     match e {
         StoreError::NotADatabase { .. }

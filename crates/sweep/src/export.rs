@@ -14,12 +14,11 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use granular_engine::Observable;
-use granular_store::{JobId, JobState, Scalar, StoreError};
+use granular_store::{JobId, JobState, Scalar};
 use serde_json::{json, Map, Value};
 
 use crate::args::{ExportArgs, ExportFormat};
 use crate::db;
-use crate::error::UsageError;
 use crate::outcome::{self, DIAGNOSTICS, RUN_CURVE};
 use crate::scene::{param_names, params, parse_stored};
 use crate::table::{csv_line, csv_num, json_num};
@@ -27,17 +26,9 @@ use crate::table::{csv_line, csv_num, json_num};
 /// `sweep export`.
 pub fn run(args: &ExportArgs) -> Result<ExitCode> {
     let store = db::open_existing(&args.db.db)?;
-    let jobs = match store.jobs(args.sweep.as_deref()) {
-        Err(StoreError::UnknownSweep(name)) => {
-            let names: Vec<String> = store.sweeps()?.into_iter().map(|s| s.name).collect();
-            return Err(UsageError::flag(
-                "sweep",
-                format!("no sweep named \"{name}\" (known: {})", names.join(", ")),
-            )
-            .into());
-        }
-        other => other?,
-    };
+    let jobs = store
+        .jobs(args.sweep.as_deref())
+        .map_err(|e| db::sweep_error(&store, e))?;
     let mut sweeps: HashMap<JobId, Vec<String>> = HashMap::new();
     for s in store.sweeps()? {
         for j in store.jobs(Some(&s.name))? {

@@ -15,7 +15,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use granular_engine::{Observable, Scene};
-use granular_store::{JobId, StoreError};
+use granular_store::JobId;
 use serde_json::{json, Map, Value};
 
 use crate::args::{QueryArgs, QueryFormat};
@@ -145,17 +145,9 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
         .map(|f| parse_filter(f))
         .collect::<Result<Vec<_>, _>>()?;
     let store = db::open_existing(&args.db.db)?;
-    let scalars = match store.scalars(args.sweep.as_deref()) {
-        Err(StoreError::UnknownSweep(name)) => {
-            let names: Vec<String> = store.sweeps()?.into_iter().map(|s| s.name).collect();
-            return Err(UsageError::flag(
-                "sweep",
-                format!("no sweep named \"{name}\" (known: {})", names.join(", ")),
-            )
-            .into());
-        }
-        other => other?,
-    };
+    let scalars = store
+        .scalars(args.sweep.as_deref())
+        .map_err(|e| db::sweep_error(&store, e))?;
 
     let mut by_job: BTreeMap<JobId, (Option<Point>, bool)> = BTreeMap::new();
     for row in scalars {
