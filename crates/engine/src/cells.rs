@@ -412,19 +412,35 @@ fn wrap(mut c: isize, m: isize) -> (isize, isize) {
 mod tests {
     use super::*;
 
-    fn visited(cells: &Cells, c: [usize; 3], scan: Scan, bnd: &Boundary) -> Vec<(u32, [i64; 3])> {
+    /// The (cell, rounded shift) pairs a scan visits, through the fast paths or the general one.
+    fn scanned(
+        cells: &Cells,
+        c: [usize; 3],
+        scan: Scan,
+        bnd: &Boundary,
+        general: bool,
+    ) -> Vec<(u32, [i64; 3])> {
         let mut out = Vec::new();
-        cells.for_each_neighbour(c, scan, bnd, 0.0, |cell, s, _| {
-            out.push((
-                cell,
-                [
-                    s[0].round() as i64,
-                    s[1].round() as i64,
-                    s[2].round() as i64,
-                ],
-            ));
-        });
+        let mut push = |cell: u32, s: V3, _| out.push((cell, s.map(|x| x.round() as i64)));
+        if general {
+            cells.for_each_neighbour_general(c, scan, bnd, 0.0, &mut push);
+        } else {
+            cells.for_each_neighbour(c, scan, bnd, 0.0, &mut push);
+        }
         out
+    }
+
+    fn visited(cells: &Cells, c: [usize; 3], scan: Scan, bnd: &Boundary) -> Vec<(u32, [i64; 3])> {
+        scanned(cells, c, scan, bnd, false)
+    }
+
+    fn visited_general(
+        cells: &Cells,
+        c: [usize; 3],
+        scan: Scan,
+        bnd: &Boundary,
+    ) -> Vec<(u32, [i64; 3])> {
+        scanned(cells, c, scan, bnd, true)
     }
 
     #[test]
@@ -443,26 +459,6 @@ mod tests {
         let v = visited(&one, [0, 0, 0], Scan::Full, &b1);
         assert_eq!(v.len(), 27);
         assert!(v.iter().all(|(c, _)| *c == 0));
-    }
-
-    fn visited_general(
-        cells: &Cells,
-        c: [usize; 3],
-        scan: Scan,
-        bnd: &Boundary,
-    ) -> Vec<(u32, [i64; 3])> {
-        let mut out = Vec::new();
-        cells.for_each_neighbour_general(c, scan, bnd, 0.0, |cell, s, _| {
-            out.push((
-                cell,
-                [
-                    s[0].round() as i64,
-                    s[1].round() as i64,
-                    s[2].round() as i64,
-                ],
-            ));
-        });
-        out
     }
 
     #[test]
