@@ -107,7 +107,7 @@ fn long_sheared_run_loses_and_overlaps_nothing() {
     }
 }
 
-/// The neighbour grid is bookkeeping: unit cells and the automatic (larger) cells give the
+/// The neighbour grid is bookkeeping: unit cells and cells three diameters wide give the
 /// same physics within the errors.
 #[test]
 fn results_do_not_depend_on_the_cell_size() {
@@ -115,6 +115,7 @@ fn results_do_not_depend_on_the_cell_size() {
         let mut s = scene(800, 0.01, 0.9, 0.0, 0.1, 1.0);
         s.collisions = 1200.0;
         s.discard = 400.0;
+        s.cell_size = Some(3.0);
         s
     };
     let mut unit = base.clone();
