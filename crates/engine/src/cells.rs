@@ -434,6 +434,15 @@ mod tests {
         scanned(cells, c, scan, bnd, false)
     }
 
+    /// The fast paths and the general scan visit the same (cell, shift) pairs.
+    fn assert_fast_equals_general(cells: &Cells, c: [usize; 3], scan: Scan, bnd: &Boundary) {
+        let mut fast = visited(cells, c, scan, bnd);
+        let mut general = visited_general(cells, c, scan, bnd);
+        fast.sort();
+        general.sort();
+        assert_eq!(fast, general, "m {} {scan:?} {c:?}", cells.m());
+    }
+
     fn visited_general(
         cells: &Cells,
         c: [usize; 3],
@@ -472,12 +481,7 @@ mod tests {
             Scan::Face { dim: 2, dir: 1 },
         ];
         for scan in scans {
-            let c = [2, 3, 4];
-            let mut fast = visited(&cells, c, scan, &bnd);
-            let mut general = visited_general(&cells, c, scan, &bnd);
-            fast.sort();
-            general.sort();
-            assert_eq!(fast, general, "{scan:?}");
+            assert_fast_equals_general(&cells, [2, 3, 4], scan, &bnd);
         }
     }
 
@@ -495,11 +499,7 @@ mod tests {
             ];
             for scan in scans {
                 for c in [[0, 0, 0], [m - 1, 0, m - 1], [0, m - 1, m / 2]] {
-                    let mut padded = visited(&cells, c, scan, &bnd);
-                    let mut general = visited_general(&cells, c, scan, &bnd);
-                    padded.sort();
-                    general.sort();
-                    assert_eq!(padded, general, "m {m} {scan:?} {c:?}");
+                    assert_fast_equals_general(&cells, c, scan, &bnd);
                 }
             }
         }
