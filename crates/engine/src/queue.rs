@@ -3,18 +3,18 @@
 //!
 //! [`EventQueue`] is an event calendar in the manner of Paul (J. Comput. Phys. 221, 615,
 //! 2007): time is cut into `nb` buckets of width `Δ` starting at `t0`; a sphere whose key falls
-//! in bucket `b = ⌊(t − t0)/Δ⌋` sits in that bucket's doubly linked list (O(1) to move), keys
-//! beyond the last bucket wait in an overflow list, and only the current bucket is ordered, in
-//! a small indexed binary heap. `Δ` is chosen at each rebuild so that a bucket holds about two
-//! events. Every placement uses the same `b(t)`, which is monotone in `t`, so the calendar pops
-//! exactly the order a global heap would. [`HeapQueue`] is such a global indexed binary heap,
-//! and [`ReferenceQueue`] the slow, exact version (a linear scan) that both are tested against.
+//! in bucket `b = ⌊(t − t0)/Δ⌋` sits in that bucket's doubly linked list (O(1) to move), and
+//! keys beyond the last bucket wait in an overflow list. `Δ` is chosen so that a bucket holds
+//! about two events, so the earliest event of the current bucket is found by a linear scan of
+//! its list, and remembered until it, or a key placed before it, changes. Keys at or before the
+//! current bucket join it. Every placement uses the same `b(t)`, which is monotone in `t`, so
+//! the calendar pops exactly the order a global heap would. [`HeapQueue`] is such a global
+//! indexed binary heap, and [`ReferenceQueue`] the slow, exact version (a linear scan) that
+//! both are tested against.
 
 const NONE: u32 = u32::MAX;
-/// Location tag: in the heap of the current bucket.
-const IN_HEAP: u32 = u32::MAX - 1;
 /// Location tag: in the overflow list.
-const IN_OVERFLOW: u32 = u32::MAX - 2;
+const IN_OVERFLOW: u32 = u32::MAX - 1;
 
 #[inline(always)]
 fn less(a: (f64, u32), b: (f64, u32)) -> bool {
@@ -25,7 +25,7 @@ fn less(a: (f64, u32), b: (f64, u32)) -> bool {
 #[derive(Clone, Debug, Default)]
 pub struct EventQueue {
     key: Vec<f64>,
-    /// Bucket index, [`IN_HEAP`] or [`IN_OVERFLOW`].
+    /// Bucket index or [`IN_OVERFLOW`].
     loc: Vec<u32>,
     next: Vec<u32>,
     prev: Vec<u32>,
@@ -34,7 +34,10 @@ pub struct EventQueue {
     width: f64,
     t0: f64,
     cur: usize,
-    heap: HeapQueue,
+    /// The earliest `(key, sphere)` of the current bucket, when known.
+    min: Option<(f64, u32)>,
+    /// True until the current bucket has been scanned once (its events are then counted).
+    fresh: bool,
     /// Buckets advanced and events they brought since the last check of the width.
     advanced: u32,
     moved: u32,
@@ -81,6 +84,8 @@ impl EventQueue {
         self.width = width;
         self.t0 = t0;
         self.cur = 0;
+        self.min = None;
+        self.fresh = true;
         self.advanced = 0;
         self.moved = 0;
         self.heads.clear();
@@ -92,7 +97,6 @@ impl EventQueue {
         self.next.resize(n, NONE);
         self.prev.clear();
         self.prev.resize(n, NONE);
-        self.heap.clear(n);
         for i in 0..n as u32 {
             self.place(i);
         }
@@ -129,15 +133,19 @@ impl EventQueue {
         }
     }
 
-    /// Puts sphere i where its key belongs.
+    /// Puts sphere i where its key belongs: keys at or before the current bucket join it.
     #[inline]
     fn place(&mut self, i: u32) {
         let t = self.key[i as usize];
-        let b = self.bucket(t);
-        if b <= self.cur {
-            self.loc[i as usize] = IN_HEAP;
-            self.heap.push(i, t);
-        } else if b < self.heads.len() {
+        let b = self.bucket(t).max(self.cur);
+        if b < self.heads.len() {
+            if b == self.cur {
+                if let Some(m) = self.min {
+                    if less((t, i), m) {
+                        self.min = Some((t, i));
+                    }
+                }
+            }
             self.loc[i as usize] = b as u32;
             let h = self.heads[b];
             self.link_front(i, h);
@@ -179,18 +187,41 @@ impl EventQueue {
     /// The earliest `(time, sphere)`; `(∞, _)` when no key is finite.
     #[inline]
     pub fn peek(&mut self) -> (f64, u32) {
-        while self.heap.is_empty() {
-            if !self.advance_bucket() {
-                return (f64::INFINITY, 0);
+        loop {
+            if let Some(m) = self.min {
+                return m;
             }
+            let mut p = self.heads[self.cur];
+            if p == NONE {
+                if !self.advance_bucket() {
+                    return (f64::INFINITY, 0);
+                }
+                continue;
+            }
+            // The current bucket holds about two events: a linear scan finds its earliest.
+            let mut best = (self.key[p as usize], p);
+            let mut count = 0u32;
+            while p != NONE {
+                let kp = (self.key[p as usize], p);
+                if less(kp, best) {
+                    best = kp;
+                }
+                count += 1;
+                p = self.next[p as usize];
+            }
+            if self.fresh {
+                self.fresh = false;
+                self.moved += count;
+            }
+            self.min = Some(best);
         }
-        self.heap.peek()
     }
 
-    /// Moves to the next non-empty bucket (opening a new window from the overflow list when
-    /// the buckets run out). False when nothing finite is left.
+    /// Moves to the next bucket (opening a new window from the overflow list when the buckets
+    /// run out). False when nothing finite is left.
     fn advance_bucket(&mut self) -> bool {
         self.cur += 1;
+        self.fresh = true;
         if self.cur >= self.heads.len() {
             // New window starting at the earliest overflow key.
             let mut t_min = f64::INFINITY;
@@ -214,19 +245,10 @@ impl EventQueue {
             }
             return true;
         }
-        let mut p = self.heads[self.cur];
-        self.heads[self.cur] = NONE;
-        while p != NONE {
-            let nx = self.next[p as usize];
-            self.loc[p as usize] = IN_HEAP;
-            self.heap.push(p, self.key[p as usize]);
-            self.moved += 1;
-            p = nx;
-        }
         self.advanced += 1;
         // Many buckets, or many events through few buckets: time to look at the width.
         if self.advanced >= WIDTH_CHECK || self.moved >= WIDTH_CHECK {
-            self.check_width(self.moved as f64 / self.advanced as f64);
+            self.check_width(self.moved as f64 / self.advanced.max(1) as f64);
         }
         true
     }
@@ -234,16 +256,13 @@ impl EventQueue {
     /// Sets the key of sphere `i`.
     #[inline]
     pub fn update(&mut self, i: u32, t: f64) {
-        self.key[i as usize] = t;
-        if self.loc[i as usize] == IN_HEAP {
-            if self.bucket(t) <= self.cur {
-                self.heap.update(i, t);
-                return;
+        if let Some(m) = self.min {
+            if m.1 == i {
+                self.min = None;
             }
-            self.heap.remove(i);
-        } else {
-            self.unlink(i);
         }
+        self.unlink(i);
+        self.key[i as usize] = t;
         self.place(i);
     }
 
@@ -269,7 +288,6 @@ impl EventQueue {
                 + self.next.capacity()
                 + self.prev.capacity()
                 + self.heads.capacity())
-            + self.heap.memory_bytes()
     }
 }
 
