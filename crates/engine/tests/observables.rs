@@ -127,10 +127,14 @@ fn equilibrium_structure_and_pressure_are_those_of_hard_spheres() {
 }
 
 /// Over independent replicas, the spread of the means of a time-correlated quantity (T of a
-/// sheared inelastic gas) matches the reported errors: Σ z²/(R−1) ≈ 1.
+/// sheared inelastic gas) matches the reported errors: the standard deviation of the means over
+/// the root-mean-square error is ≈ 1. (Not Σ z²/(R−1): each error comes from ~8–16 batches, so
+/// each z is Student-t distributed with few degrees of freedom, and one replica with a low
+/// error estimate dominates the sum even when the errors are right on average.) With R = 32 the
+/// ratio itself scatters by 1/√(2(R−1)) ≈ 13%; the bounds are about 3 of those.
 #[test]
 fn standard_errors_are_honest_over_replicas() {
-    let replicas = 16;
+    let replicas = 32;
     let mut means = Vec::new();
     let mut errs = Vec::new();
     for seed in 0..replicas {
@@ -144,24 +148,24 @@ fn standard_errors_are_honest_over_replicas() {
         means.push(t.mean);
         errs.push(t.stderr);
     }
-    let grand = means.iter().sum::<f64>() / replicas as f64;
-    let chi2: f64 = means
-        .iter()
-        .zip(&errs)
-        .map(|(m, e)| ((m - grand) / e).powi(2))
-        .sum::<f64>()
-        / (replicas - 1) as f64;
+    let r = replicas as f64;
+    let grand = means.iter().sum::<f64>() / r;
+    let spread = (means.iter().map(|m| (m - grand).powi(2)).sum::<f64>() / (r - 1.0)).sqrt();
+    let rms_err = (errs.iter().map(|e| e * e).sum::<f64>() / r).sqrt();
+    let ratio = spread / rms_err;
     let within = means
         .iter()
         .zip(&errs)
         .filter(|(m, e)| (*m - grand).abs() < **e)
         .count();
     assert!(
-        chi2 > 0.4 && chi2 < 2.0,
-        "Σz²/(R−1) = {chi2} (means {means:?}, errors {errs:?})"
+        (0.65..=1.45).contains(&ratio),
+        "spread of the means / rms error = {spread} / {rms_err} = {ratio} (means {means:?}, \
+         errors {errs:?})"
     );
+    // About 68% of 32 (≈ 22 ± 2.6) should fall within one error of the grand mean.
     assert!(
-        (5..=15).contains(&within),
+        (14..=29).contains(&within),
         "{within} of {replicas} within one error"
     );
 }
