@@ -12,10 +12,14 @@
 //! `u_x(y) = γ (y − L/2)`. Four operations live here: the offset at a time, the wrap of a
 //! sphere crossing a y face, the nearest image of a pair, and the rebase of the clock.
 //!
-//! The offset also sets which cells face each other across the y faces (see `cells.rs`): the
-//! integer `epoch` counts how many cell widths `w` the offset has advanced, and is changed only
-//! by the engine's epoch events, never recomputed from `δ`, so that the neighbour window and the
-//! events agree exactly.
+//! The offset also sets which cells face each other (see `cells.rs`). With cells fixed in the
+//! box (the lab frame), only the y faces slide: the integer `epoch` counts how many cell widths
+//! `w` the offset has advanced. With cells that move with the mean flow (the co-moving frame:
+//! row `cy` of cells moves at `u_x` of its centre, `(cy + ½ − M/2) γ w`), every pair of
+//! adjacent rows slides by `D(t) = δ_total(t)/M`, the sheared face included, and `epoch` counts
+//! how many cell widths `D` has passed, that is how many box lengths the unwrapped offset
+//! `δ_total` has passed. Either way `epoch` is changed only by the engine's epoch events, never
+//! recomputed from `δ`, so that the neighbour windows and the events agree exactly.
 
 use serde::{Deserialize, Serialize};
 
@@ -33,8 +37,13 @@ pub struct Boundary {
     m: usize,
     /// Offset at clock time 0 (since the last rebase), in `[0, L)` right after a rebase.
     delta0: f64,
-    /// Number of cell widths the offset has passed: `epoch · w ≤ δ(t) < (epoch + 1) w`.
+    /// Lab frame: cell widths the offset has passed, `epoch · w ≤ δ(t) < (epoch + 1) w`.
+    /// Co-moving frame: box lengths, `epoch · L ≤ δ_total(t) < (epoch + 1) L`.
     epoch: u64,
+    /// Cells move with the mean flow (see the module documentation).
+    comoving: bool,
+    /// `1/L`, for wraps without a division.
+    inv_l: f64,
 }
 
 impl Boundary {
@@ -47,7 +56,75 @@ impl Boundary {
             m,
             delta0: 0.0,
             epoch: 0,
+            comoving: false,
+            inv_l: 1.0 / l,
         }
+    }
+
+    /// The same boundary for cells that move with the mean flow (needs shear and `m ≥ 7`, so
+    /// that the neighbour windows of a cell never reach the same column twice and the nearest
+    /// x image of a pair in them is unique).
+    pub fn new_comoving(l: f64, gamma: f64, m: usize) -> Self {
+        assert!(
+            gamma != 0.0 && m >= 7,
+            "co-moving cells need shear and m ≥ 7"
+        );
+        Boundary {
+            comoving: true,
+            ..Boundary::new(l, gamma, m)
+        }
+    }
+
+    /// True when the cells move with the mean flow.
+    #[inline(always)]
+    pub fn comoving(&self) -> bool {
+        self.comoving
+    }
+
+    /// What one epoch is worth of the unwrapped offset: `w` in the lab frame, `L` co-moving.
+    #[inline(always)]
+    fn epoch_unit(&self) -> f64 {
+        if self.comoving {
+            self.l
+        } else {
+            self.w
+        }
+    }
+
+    /// The x offset of row `cy` of co-moving cells at time `t`, in `[0, L)`: its column `cx`
+    /// covers `[s + cx w, s + (cx + 1) w)` (mod L) of the box.
+    #[inline(always)]
+    pub fn row_shift(&self, cy: usize, t: f64) -> f64 {
+        self.reduce(self.row_offset(cy, t))
+    }
+
+    /// [`Boundary::row_shift`] before the reduction modulo L.
+    #[inline(always)]
+    pub fn row_offset(&self, cy: usize, t: f64) -> f64 {
+        let m = self.m as f64;
+        let a = cy as f64 + 0.5 - 0.5 * m;
+        a * (self.delta0 + self.gl * t) / m
+    }
+
+    /// `x` modulo L, in `[0, L)` ([`reduce`] with a multiplication for the division).
+    #[inline(always)]
+    pub fn reduce(&self, x: f64) -> f64 {
+        let l = self.l;
+        let mut r = x - (x * self.inv_l) as i64 as f64 * l;
+        if r < 0.0 {
+            r += l;
+        }
+        if r >= l {
+            r -= l;
+        }
+        r
+    }
+
+    /// The x velocity of row `cy` of co-moving cells: the imposed profile at the row centre.
+    #[inline(always)]
+    pub fn row_velocity(&self, cy: usize) -> f64 {
+        let m = self.m as f64;
+        self.gl / m * (cy as f64 + 0.5 - 0.5 * m)
     }
 
     /// True when the box is sheared.
@@ -69,19 +146,25 @@ impl Boundary {
     }
 
     /// The offset at time `t`, reduced by the whole box lengths the epoch count has passed, so
-    /// that `k w ≤ δ_eff(t) ≤ (k + 1) w` up to rounding.
+    /// that `k w ≤ δ_eff(t) ≤ (k + 1) w` (lab frame) or `0 ≤ δ_eff(t) ≤ L` (co-moving) up to
+    /// rounding.
     #[inline(always)]
     pub fn delta_eff(&self, t: f64) -> f64 {
-        let wraps = (self.epoch / self.m as u64) as f64;
+        let wraps = if self.comoving {
+            self.epoch as f64
+        } else {
+            (self.epoch / self.m as u64) as f64
+        };
         self.delta0 + self.gl * t - wraps * self.l
     }
 
-    /// Time of the next epoch event, when the offset reaches the next multiple of `w`.
+    /// Time of the next epoch event, when the offset reaches the next multiple of `w` (lab
+    /// frame) or of `L` (co-moving).
     pub fn next_epoch_time(&self) -> f64 {
         if !self.sheared() {
             return f64::INFINITY;
         }
-        ((self.epoch + 1) as f64 * self.w - self.delta0) / self.gl
+        ((self.epoch + 1) as f64 * self.epoch_unit() - self.delta0) / self.gl
     }
 
     /// Advances the epoch count by one (at an epoch event).
@@ -132,12 +215,19 @@ impl Boundary {
     }
 
     /// Moves the clock origin to `t`: afterwards time `t` is time 0. Keeps `δ0` in `[0, L)`
-    /// and the epoch count consistent with it.
+    /// (lab frame) or in `[0, 2ML)` (co-moving: the row offsets `(cy + ½ − M/2) δ_total / M`
+    /// repeat, modulo L, when `δ_total` grows by `2ML`), and the epoch count consistent with it.
     pub fn rebase(&mut self, t: f64) {
         let m = self.m as u64;
-        let wraps = self.epoch / m;
-        self.delta0 = self.delta0 + self.gl * t - wraps as f64 * self.l;
-        self.epoch -= wraps * m;
+        // Epochs per period of the offsets, and box lengths per period.
+        let (period, lengths) = if self.comoving {
+            (2 * m, 2 * m)
+        } else {
+            (m, 1)
+        };
+        let wraps = self.epoch / period;
+        self.delta0 = self.delta0 + self.gl * t - (wraps * lengths) as f64 * self.l;
+        self.epoch -= wraps * period;
     }
 
     /// Imposed streamwise velocity `u_x(y) = γ (y − L/2)`.
@@ -150,6 +240,19 @@ impl Boundary {
     pub fn length(&self) -> f64 {
         self.l
     }
+}
+
+/// `x` modulo `l`, in `[0, l)`, without the library remainder.
+#[inline(always)]
+pub fn reduce(x: f64, l: f64) -> f64 {
+    let mut r = x - (x / l) as i64 as f64 * l;
+    if r < 0.0 {
+        r += l;
+    }
+    if r >= l {
+        r -= l;
+    }
+    r
 }
 
 #[cfg(test)]

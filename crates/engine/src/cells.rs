@@ -34,8 +34,16 @@ pub enum Scan {
         /// Direction ±1.
         dir: i8,
     },
-    /// The column across the top face that entered the window when `k` increased.
+    /// The column across the top face that entered the window when `k` increased (co-moving
+    /// cells: the column of the row above, for every row).
     EpochColumn,
+    /// Co-moving cells: the three cells (all z) of column `cx` in row `cy + dy`.
+    Column {
+        /// Row offset ±1.
+        dy: i8,
+        /// Column in that row.
+        cx: u32,
+    },
 }
 
 /// The cell lists.
@@ -261,7 +269,7 @@ impl Cells {
         match scan {
             Scan::Full => Some(&self.full_offsets),
             Scan::Face { dim, dir } => Some(&self.face_offsets[dim][usize::from(dir > 0)]),
-            Scan::EpochColumn => None,
+            Scan::EpochColumn | Scan::Column { .. } => None,
         }
     }
 
@@ -275,7 +283,9 @@ impl Cells {
         scan: Scan,
         sheared: bool,
     ) -> Option<(usize, &[isize])> {
-        if scan == Scan::EpochColumn || (sheared && (c[1] == 0 || c[1] + 1 == self.m)) {
+        if matches!(scan, Scan::EpochColumn | Scan::Column { .. })
+            || (sheared && (c[1] == 0 || c[1] + 1 == self.m))
+        {
             return None;
         }
         let pm = self.m + 2;
@@ -283,7 +293,7 @@ impl Cells {
         let offsets: &[isize] = match scan {
             Scan::Full => &self.padded_full,
             Scan::Face { dim, dir } => &self.padded_face[dim][usize::from(dir > 0)],
-            Scan::EpochColumn => &[],
+            Scan::EpochColumn | Scan::Column { .. } => &[],
         };
         Some((base, offsets))
     }
@@ -391,6 +401,126 @@ impl Cells {
             }
         }
     }
+}
+
+impl Cells {
+    /// Co-moving cells (see `boundary.rs`): calls `f(cell, shift_r, shift_vx)` for the cells
+    /// of `scan` around cell `c`, where cell `(cx, cy, cz)` is column `cx` of row `cy`'s own
+    /// frame. Row `cy ± 1` slides by `±D = ±(k + f) w` against row `cy`, so the neighbours of
+    /// `c` there are the four columns `cx − k − 2 … cx − k + 1` above and `cx + k − 1 … cx + k
+    /// + 2` below, for every row, the sheared face included. The shift carries the y and z
+    /// images and, across the sheared face, the Lees–Edwards offset and velocity; the x image
+    /// is left to the caller (the nearest one: the windows span less than `L/2` when `M ≥ 7`).
+    ///
+    /// [`Scan::Face`] along x visits the column that entered each of the three rows' windows,
+    /// along z the next plane of all three windows, and along y the window of the row beyond
+    /// (the caller adds, with [`Scan::Column`], the one column of the row left behind that the
+    /// move brought into view).
+    #[inline(always)]
+    pub fn for_each_neighbour_comoving(
+        &self,
+        c: [usize; 3],
+        scan: Scan,
+        bnd: &Boundary,
+        t: f64,
+        mut f: impl FnMut(u32, V3, f64),
+    ) {
+        let m = self.m as isize;
+        let l = self.l;
+        let plan = self.comoving_plan(c, scan, bnd.k());
+        for span in &plan.rows[..plan.n_rows] {
+            let (ny, qy) = wrap(c[1] as isize + span.dy as isize, m);
+            let (sx, svx) = if qy != 0 {
+                (qy as f64 * bnd.delta_eff(t), qy as f64 * bnd.gl())
+            } else {
+                (0.0, 0.0)
+            };
+            let sy = qy as f64 * l;
+            for dz in plan.dz.0..=plan.dz.1 {
+                let (nz, qz) = wrap(c[2] as isize + dz as isize, m);
+                let sz = qz as f64 * l;
+                let row = (nz as usize * self.m + ny as usize) * self.m;
+                let mut x = span.x0 as usize;
+                for _ in 0..span.nx {
+                    f((row + x) as u32, [sx, sy, sz], svx);
+                    x += 1;
+                    if x == self.m {
+                        x = 0;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The rows, planes and columns a co-moving scan of `scan` around cell `c` visits, for the
+    /// window shift `k` (see [`Cells::for_each_neighbour_comoving`]).
+    #[inline(always)]
+    pub fn comoving_plan(&self, c: [usize; 3], scan: Scan, k: usize) -> ComovingPlan {
+        let m = self.m as isize;
+        let (cx, k) = (c[0] as isize, k as isize);
+        let (dy_lo, dy_hi) = match scan {
+            Scan::Face { dim: 1, dir } => (dir, dir),
+            Scan::EpochColumn => (1, 1),
+            Scan::Column { dy, .. } => (dy, dy),
+            _ => (-1, 1),
+        };
+        let dz = match scan {
+            Scan::Face { dim: 2, dir } => (dir, dir),
+            _ => (-1, 1),
+        };
+        let mut plan = ComovingPlan {
+            rows: [RowSpan {
+                dy: 0,
+                x0: 0,
+                nx: 0,
+            }; 3],
+            n_rows: 0,
+            dz,
+        };
+        for dy in dy_lo..=dy_hi {
+            let (mut x_lo, mut x_hi) = match dy {
+                0 => (cx - 1, cx + 1),
+                1 => (cx - k - 2, cx - k + 1),
+                _ => (cx + k - 1, cx + k + 2),
+            };
+            match scan {
+                Scan::Face { dim: 0, dir } if dir > 0 => x_lo = x_hi,
+                Scan::Face { dim: 0, .. } | Scan::EpochColumn => x_hi = x_lo,
+                Scan::Column { cx: col, .. } => (x_lo, x_hi) = (col as isize, col as isize),
+                _ => {}
+            }
+            plan.rows[plan.n_rows] = RowSpan {
+                dy,
+                x0: wrap(x_lo, m).0 as u32,
+                nx: (x_hi - x_lo + 1) as u8,
+            };
+            plan.n_rows += 1;
+        }
+        plan
+    }
+}
+
+/// One row of a co-moving scan: its offset, first column (in `[0, M)`, wrapping on), and number
+/// of columns.
+#[derive(Clone, Copy, Debug)]
+pub struct RowSpan {
+    /// Row offset −1, 0, +1.
+    pub dy: i8,
+    /// First column.
+    pub x0: u32,
+    /// Columns.
+    pub nx: u8,
+}
+
+/// What a co-moving scan visits: rows with their columns, and the range of planes.
+#[derive(Clone, Copy, Debug)]
+pub struct ComovingPlan {
+    /// The rows, `n_rows` of them.
+    pub rows: [RowSpan; 3],
+    /// Rows in use.
+    pub n_rows: usize,
+    /// First and last plane offset.
+    pub dz: (i8, i8),
 }
 
 /// `(c mod m, c div m)` for `−3m < c < 3m`, without a division.

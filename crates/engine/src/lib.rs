@@ -42,6 +42,6 @@ pub use error::{EngineError, SceneError};
 pub use observables::{Observable, ObservableSet};
 pub use params::Scene;
 pub use report::Report;
-pub use sim::{Engine, Status};
+pub use sim::{CellFrame, Engine, Status};
 pub use snapshot::{Snapshot, FORMAT_VERSION};
 pub use stats::Estimate;

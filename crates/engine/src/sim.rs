@@ -18,7 +18,7 @@
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::boundary::Boundary;
+use crate::boundary::{reduce, Boundary};
 use crate::cells::{Cells, Scan, NONE};
 use crate::collision::CollisionRule;
 use crate::counters::Counters;
@@ -35,6 +35,29 @@ use crate::vec3::{add, norm2, scale, sub, V3};
 
 /// Collisions per particle between synchronisations (clock rebase, rebuild, snapshot point).
 pub const SYNC_CPP: u64 = 100;
+
+/// Fewest cells per side for cells that move with the mean flow (sheared scenes); smaller
+/// grids keep their cells fixed in the box (see `boundary.rs`).
+pub const COMOVING_MIN_CELLS: usize = 7;
+
+/// Cells per side from which a sheared scene gets co-moving cells by default. Fixed cells
+/// count extra crossings from the mean flow, which grow with the box; co-moving cells scan
+/// about 30% more cells per event (four-column windows in every neighbour row). On the
+/// reference scene they break even between 31 cells per side (N = 8000, 10% slower) and 41
+/// (N = 27 000, 5% faster); see docs/performance.md.
+pub const COMOVING_FROM_CELLS: usize = 36;
+
+/// Which neighbour grid an engine uses under shear.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CellFrame {
+    /// Co-moving cells from [`COMOVING_FROM_CELLS`] cells per side, fixed ones below.
+    Auto,
+    /// Cells fixed in the box.
+    Lab,
+    /// Cells that move with the mean flow whenever possible (shear and at least
+    /// [`COMOVING_MIN_CELLS`] cells per side).
+    Comoving,
+}
 
 /// Initial temperatures `T0 = θ0` (units of the initial state).
 const T0: f64 = 1.0;
@@ -146,6 +169,12 @@ pub fn auto_cell_size(phi: f64) -> f64 {
 impl Engine {
     /// Builds the initial state of a scene (validated first).
     pub fn new(scene: &Scene) -> Result<Engine, SceneError> {
+        Self::new_with_frame(scene, CellFrame::Auto)
+    }
+
+    /// [`Engine::new`] with a chosen neighbour grid (for benchmarks, and for testing the two
+    /// grids against each other). The physics is the same.
+    pub fn new_with_frame(scene: &Scene, frame: CellFrame) -> Result<Engine, SceneError> {
         scene.validate()?;
         let n = scene.n;
         let l = scene.box_length();
@@ -154,6 +183,15 @@ impl Engine {
         let mut vel = init::gaussian_vectors(n, T0, &mut rng);
         let spin = init::gaussian_vectors(n, 4.0 * T0 / scene.inertia, &mut rng);
         let mut e = Self::empty(scene.clone(), rng);
+        let m = e.cells.m();
+        let comoving = match frame {
+            CellFrame::Auto => m >= COMOVING_FROM_CELLS,
+            CellFrame::Lab => false,
+            CellFrame::Comoving => m >= COMOVING_MIN_CELLS,
+        };
+        if scene.shear != 0.0 && comoving {
+            e.bnd = Boundary::new_comoving(l, scene.shear, m);
+        }
         for (v, r) in vel.iter_mut().zip(&pos) {
             v[0] += e.bnd.profile(r[1]);
         }
@@ -194,6 +232,7 @@ impl Engine {
             tc_rule: rule.elastic_smooth(),
             conservative: scene.is_conservative(),
             rule,
+            // Chosen by `new_with_frame`, or restored from a snapshot.
             bnd: Boundary::new(l, scene.shear, m),
             cells: Cells::new(m, l, n),
             kin: Vec::new(),
@@ -404,30 +443,81 @@ impl Engine {
         let ki = self.kin[i as usize];
         let ri = ki.pos_at(now);
         let c = Cells::unpack(ki.cell);
+        if self.bnd.comoving() {
+            self.scan_comoving(i, ri, ki.v, c, scan, best);
+            return;
+        }
         if let Some(offsets) = self.cells.interior_offsets(c, scan) {
             let base = self.cells.index(c) as isize;
             for &o in offsets {
-                self.scan_cell(i, ri, ki.v, (base + o) as u32, [0.0; 3], 0.0, best);
+                self.scan_cell::<false>(i, ri, ki.v, (base + o) as u32, [0.0; 3], 0.0, best);
             }
         } else if let Some((base, offsets)) = self.cells.padded_offsets(c, scan, self.bnd.sheared())
         {
             for &o in offsets {
                 let (cell, shift) = self.cells.padded_target((base as isize + o) as usize);
-                self.scan_cell(i, ri, ki.v, cell, shift, 0.0, best);
+                self.scan_cell::<false>(i, ri, ki.v, cell, shift, 0.0, best);
             }
         } else {
             self.cells
                 .for_each_neighbour_general(c, scan, &self.bnd, now, |cell, shift, svx| {
-                    self.scan_cell(i, ri, ki.v, cell, shift, svx, best);
+                    self.scan_cell::<false>(i, ri, ki.v, cell, shift, svx, best);
                 });
         }
     }
 
+    /// [`Cells::for_each_neighbour_comoving`] unrolled for the event loop: the same plan, the
+    /// same images, with the wraps of rows and planes done by comparison.
+    #[inline(always)]
+    fn scan_comoving(
+        &self,
+        i: u32,
+        ri: V3,
+        vi: V3,
+        c: [usize; 3],
+        scan: Scan,
+        best: &mut (f64, u32, u32),
+    ) {
+        let m = self.cells.m();
+        let l = self.bnd.length();
+        let plan = self.cells.comoving_plan(c, scan, self.bnd.k());
+        for span in &plan.rows[..plan.n_rows] {
+            let (ny, qy) = match (c[1], span.dy) {
+                (0, -1) => (m - 1, -1.0),
+                (y, 1) if y + 1 == m => (0, 1.0),
+                (y, d) => ((y as isize + d as isize) as usize, 0.0),
+            };
+            let (sx, svx) = if qy != 0.0 {
+                (qy * self.bnd.delta_eff(self.now), qy * self.bnd.gl())
+            } else {
+                (0.0, 0.0)
+            };
+            for dz in plan.dz.0..=plan.dz.1 {
+                let (nz, qz) = match (c[2], dz) {
+                    (0, -1) => (m - 1, -1.0),
+                    (z, 1) if z + 1 == m => (0, 1.0),
+                    (z, d) => ((z as isize + d as isize) as usize, 0.0),
+                };
+                let shift = [sx, qy * l, qz * l];
+                let row = (nz * m + ny) * m;
+                let mut x = span.x0 as usize;
+                for _ in 0..span.nx {
+                    self.scan_cell::<true>(i, ri, vi, (row + x) as u32, shift, svx, best);
+                    x += 1;
+                    if x == m {
+                        x = 0;
+                    }
+                }
+            }
+        }
+    }
+
     /// Earliest collision of sphere i (at `ri` now, velocity `vi`) with the spheres of one
-    /// cell, seen through the image `shift` (and `svx` added to their `v_x`).
+    /// cell, seen through the image `shift` (and `svx` added to their `v_x`); with `NEAREST_X`
+    /// the x separation is taken to its nearest periodic image (co-moving cells).
     #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
     #[inline(always)]
-    fn scan_cell(
+    fn scan_cell<const NEAREST_X: bool>(
         &self,
         i: u32,
         ri: V3,
@@ -443,11 +533,20 @@ impl Engine {
             if p != i {
                 let kp = &self.kin[p as usize];
                 let rp = kp.pos_at(now);
-                let dr = [
+                let mut dr = [
                     rp[0] + shift[0] - ri[0],
                     rp[1] + shift[1] - ri[1],
                     rp[2] + shift[2] - ri[2],
                 ];
+                if NEAREST_X {
+                    let l = self.bnd.length();
+                    while dr[0] > 0.5 * l {
+                        dr[0] -= l;
+                    }
+                    while dr[0] < -0.5 * l {
+                        dr[0] += l;
+                    }
+                }
                 let dv = [kp.v[0] + svx - vi[0], kp.v[1] - vi[1], kp.v[2] - vi[2]];
                 if let Some(tau) = pair_time(dr, dv) {
                     let t = now + tau;
@@ -468,7 +567,17 @@ impl Engine {
         let mut best = (f64::INFINITY, 0u8, 0i8);
         for (a, &ca) in c.iter().enumerate() {
             let (lo, hi) = self.cells.bounds(ca);
-            if let Some((tau, dir)) = exit_time(k.r[a], k.v[a], lo, hi) {
+            let (x, v, lo, hi) = if a == 0 && self.bnd.comoving() {
+                // In the frame of the row: the position from the column's lower edge (nearest
+                // image) and the velocity relative to the row.
+                let h = 0.5 * self.bnd.length();
+                let s = self.bnd.row_offset(c[1], k.t);
+                let xi = self.bnd.reduce(k.r[0] - s - lo + h) - h;
+                (xi, k.v[0] - self.bnd.row_velocity(c[1]), 0.0, hi - lo)
+            } else {
+                (k.r[a], k.v[a], lo, hi)
+            };
+            if let Some((tau, dir)) = exit_time(x, v, lo, hi) {
                 let t = (k.t + tau).max(self.now);
                 if t < best.0 {
                     best = (t, a as u8, dir);
@@ -501,6 +610,10 @@ impl Engine {
 
     /// Moves sphere i into the next cell along `dim` in direction `dir`.
     fn cross(&mut self, i: u32, dim: usize, dir: i8) {
+        if self.bnd.comoving() {
+            self.cross_comoving(i, dim, dir);
+            return;
+        }
         let now = self.now;
         let iu = i as usize;
         self.kin[iu].advance(now);
@@ -542,28 +655,139 @@ impl Engine {
         self.queue.update(i, p.key());
     }
 
-    /// The Lees–Edwards offset passed a cell width: the top row gains a column of neighbours.
+    /// [`Engine::cross`] for co-moving cells. Along x and z the sphere moves to the next
+    /// column or plane of its row; along y it enters the next row (across the sheared face
+    /// alike), whose frame is slid by `D`: its column there follows from its position, and it
+    /// is one of two, each of which brings one column of the row left behind into view.
+    fn cross_comoving(&mut self, i: u32, dim: usize, dir: i8) {
+        let now = self.now;
+        let iu = i as usize;
+        self.kin[iu].advance(now);
+        let l = self.bnd.length();
+        let m = self.cells.m();
+        let old = Cells::unpack(self.kin[iu].cell);
+        let mut c = old;
+        let at_edge = |x: usize| if dir > 0 { x + 1 == m } else { x == 0 };
+        let step = |x: usize| {
+            if dir > 0 {
+                if x + 1 == m {
+                    0
+                } else {
+                    x + 1
+                }
+            } else if x == 0 {
+                m - 1
+            } else {
+                x - 1
+            }
+        };
+        let mut extra = None;
+        match dim {
+            0 => {
+                c[0] = step(c[0]);
+                // Keep the stored x in the box (the cells, not x, wrap here).
+                let x = &mut self.kin[iu].r[0];
+                if !(0.0..l).contains(x) {
+                    *x = reduce(*x, l);
+                }
+            }
+            2 => {
+                if at_edge(c[2]) {
+                    self.kin[iu].r[2] -= f64::from(dir) * l;
+                }
+                c[2] = step(c[2]);
+            }
+            _ => {
+                if at_edge(c[1]) {
+                    let Kin { r, v, .. } = &mut self.kin[iu];
+                    self.bnd.wrap_y(r, v, now, dir);
+                    self.counters.le_crossings += 1;
+                }
+                c[1] = step(c[1]);
+                let x = self.kin[iu].r[0];
+                c[0] = self
+                    .cells
+                    .coord_of(reduce(x - self.bnd.row_shift(c[1], now), l));
+                // Moving up, the new column b is a − k − 1 or a − k (mod M) of the old a, and
+                // the old row, now below, is seen through columns b + k − 1 … b + k + 2: one
+                // more than before, a − 2 or a + 2. Moving down, b is a + k or a + k + 1 and
+                // the old row is seen through b − k − 2 … b − k + 1.
+                let mi = m as isize;
+                let md = |x: isize| x.rem_euclid(mi);
+                let (a, b, k) = (old[0] as isize, c[0] as isize, self.bnd.k() as isize);
+                extra = if dir > 0 {
+                    if md(b + k) == md(a - 1) {
+                        Some(md(b + k - 1))
+                    } else if md(b + k) == md(a) {
+                        Some(md(b + k + 2))
+                    } else {
+                        None
+                    }
+                } else if md(b - k) == md(a) {
+                    Some(md(b - k - 2))
+                } else if md(b - k) == md(a + 1) {
+                    Some(md(b - k + 1))
+                } else {
+                    None
+                };
+            }
+        }
+        self.cells.remove(i, self.cells.index(old));
+        self.cells.insert(i, self.cells.index(c));
+        self.kin[iu].cell = Cells::pack(c);
+        self.counters.cell_crossings += 1;
+        if dim == 1 && extra.is_none() {
+            // Rounding put the sphere outside both expected columns: look everywhere.
+            self.repredict(i);
+            return;
+        }
+        let mut p = self.ev[iu];
+        let mut best = (p.coll_t, p.partner, p.partner_stamp);
+        self.scan_collisions(i, Scan::Face { dim, dir }, &mut best);
+        if let Some(col) = extra {
+            let scan = Scan::Column {
+                dy: -dir,
+                cx: col as u32,
+            };
+            self.scan_collisions(i, scan, &mut best);
+        }
+        (p.coll_t, p.partner, p.partner_stamp) = best;
+        (p.cross_t, p.cross_dim, p.cross_dir) = self.crossing(i);
+        self.ev[iu] = p;
+        self.queue.update(i, p.key());
+    }
+
+    /// The Lees–Edwards offset passed a cell width (lab-frame cells: the top row gains a
+    /// column of neighbours), or adjacent rows slid by another cell width (co-moving cells:
+    /// every row gains a column of neighbours in the row above).
     fn epoch_event(&mut self) {
         self.bnd.advance_epoch();
         self.next_epoch = self.bnd.next_epoch_time();
         self.counters.epochs += 1;
         let m = self.cells.m();
+        let rows = if self.bnd.comoving() { 0..m } else { m - 1..m };
         for cz in 0..m {
-            for cx in 0..m {
-                let cell = self.cells.index([cx, m - 1, cz]);
-                let mut p = self.cells.head(cell);
-                while p != NONE {
-                    let mut e = self.ev[p as usize];
-                    let mut best = (e.coll_t, e.partner, e.partner_stamp);
-                    self.scan_collisions(p, Scan::EpochColumn, &mut best);
-                    if best.0 < e.coll_t {
-                        (e.coll_t, e.partner, e.partner_stamp) = best;
-                        self.ev[p as usize] = e;
-                        self.queue.update(p, e.key());
-                    }
-                    p = self.cells.next(p);
+            for cy in rows.clone() {
+                for cx in 0..m {
+                    self.epoch_scan(self.cells.index([cx, cy, cz]));
                 }
             }
+        }
+    }
+
+    /// The epoch scan of every sphere of one cell.
+    fn epoch_scan(&mut self, cell: u32) {
+        let mut p = self.cells.head(cell);
+        while p != NONE {
+            let mut e = self.ev[p as usize];
+            let mut best = (e.coll_t, e.partner, e.partner_stamp);
+            self.scan_collisions(p, Scan::EpochColumn, &mut best);
+            if best.0 < e.coll_t {
+                (e.coll_t, e.partner, e.partner_stamp) = best;
+                self.ev[p as usize] = e;
+                self.queue.update(p, e.key());
+            }
+            p = self.cells.next(p);
         }
     }
 
@@ -602,10 +826,16 @@ impl Engine {
     /// Brings every sphere to now, rebases the clock to zero and rebuilds cells and queue.
     fn sync(&mut self) {
         let now = self.now;
+        let (comoving, l) = (self.bnd.comoving(), self.bnd.length());
         for k in &mut self.kin {
             k.advance(now);
             k.t = 0.0;
             k.stamp = 0;
+            if comoving {
+                // Co-moving cells let x leave the box between events; the physics does not
+                // care, the precision of long runs does.
+                k.r[0] = reduce(k.r[0], l);
+            }
         }
         for t in &mut self.t_last {
             *t -= now;
@@ -631,7 +861,11 @@ impl Engine {
     pub(crate) fn rebuild(&mut self) {
         self.cells.clear();
         for i in 0..self.kin.len() {
-            let c = self.cells.cell_of(self.kin[i].r);
+            let mut c = self.cells.cell_of(self.kin[i].r);
+            if self.bnd.comoving() {
+                let x = self.kin[i].r[0] - self.bnd.row_shift(c[1], self.now);
+                c[0] = self.cells.coord_of(reduce(x, self.bnd.length()));
+            }
             let idx = self.cells.index(c);
             self.kin[i].cell = Cells::pack(c);
             self.cells.insert(i as u32, idx);
@@ -655,9 +889,21 @@ impl Engine {
         Snapshot::of(self)
     }
 
-    /// Positions of every sphere now (for tests and diagnostics).
+    /// Positions of every sphere now, in the box (for tests and diagnostics).
     pub fn positions(&self) -> Vec<V3> {
-        self.kin.iter().map(|k| k.pos_at(self.now)).collect()
+        let l = self.bnd.length();
+        let comoving = self.bnd.comoving();
+        self.kin
+            .iter()
+            .map(|k| {
+                let mut r = k.pos_at(self.now);
+                if comoving {
+                    // Co-moving cells do not wrap x at the box edge (see `cross_comoving`).
+                    r[0] = reduce(r[0], l);
+                }
+                r
+            })
+            .collect()
     }
 
     /// Velocities of every sphere.

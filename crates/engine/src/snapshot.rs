@@ -18,7 +18,7 @@ use crate::stats::Blocks;
 use crate::vec3::V3;
 
 /// Version of the snapshot layout; a checkpoint of another version is not restored.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// The state of an engine at a synchronisation point.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

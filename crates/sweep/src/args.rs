@@ -198,6 +198,10 @@ pub struct BenchArgs {
     /// Seed of the initial states.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Neighbour grid under shear: auto (co-moving cells for large boxes), lab (cells fixed
+    /// in the box) or comoving (cells moving with the mean flow).
+    #[arg(long, default_value = "auto", value_parser = ["auto", "lab", "comoving"])]
+    pub cells: String,
 }
 
 /// A scene from flags (`sweep sim`).

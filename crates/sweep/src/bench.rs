@@ -8,7 +8,7 @@
 use std::time::Instant;
 
 use anyhow::Result;
-use granular_engine::{Engine, Scene, Status};
+use granular_engine::{CellFrame, Engine, Scene, Status};
 use serde_json::json;
 
 use crate::args::BenchArgs;
@@ -52,8 +52,17 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         a.scene.split(',').collect()
     };
     eprintln!(
-        "{:<10} {:>8} {:>12} {:>12} {:>8} {:>8} {:>8} {:>8} {:>7}",
-        "scene", "N", "coll/s", "events/s", "cross/c", "stale/c", "epoch/c", "ev/c", "B/part"
+        "{:<10} {:>8} {:>12} {:>12} {:>8} {:>8} {:>8} {:>8} {:>7} {:>6}",
+        "scene",
+        "N",
+        "coll/s",
+        "events/s",
+        "cross/c",
+        "stale/c",
+        "epoch/c",
+        "ev/c",
+        "B/part",
+        "cells"
     );
     for name in names {
         for &n in &a.n {
@@ -63,7 +72,12 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             s.discard = a.warmup;
             s.observables = vec![granular_engine::Observable::T];
             s.validate().map_err(UsageError::scene)?;
-            let mut e = Engine::new(&s).map_err(UsageError::scene)?;
+            let frame = match a.cells.as_str() {
+                "lab" => CellFrame::Lab,
+                "comoving" => CellFrame::Comoving,
+                _ => CellFrame::Auto,
+            };
+            let mut e = Engine::new_with_frame(&s, frame).map_err(UsageError::scene)?;
             let warm = (a.warmup * n as f64 / 2.0) as u64;
             while e.advance_to(warm)? == Status::Paused {}
             let c0 = e.counters().clone();
@@ -86,10 +100,11 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     "epochs": per(c1.epochs, c0.epochs),
                 },
                 "bytes_per_particle": e.memory_bytes() as f64 / n as f64,
+                "comoving_cells": e.boundary().comoving(),
                 "cells_per_side": e.cells_per_side(),
             });
             eprintln!(
-                "{:<10} {:>8} {:>12.0} {:>12.0} {:>8.2} {:>8.3} {:>8.3} {:>8.2} {:>7.0}",
+                "{:<10} {:>8} {:>12.0} {:>12.0} {:>8.2} {:>8.3} {:>8.3} {:>8.2} {:>7.0} {:>6}",
                 name,
                 n,
                 coll / wall,
@@ -98,7 +113,12 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                 per(c1.stale, c0.stale),
                 per(c1.epochs, c0.epochs),
                 events / coll,
-                e.memory_bytes() as f64 / n as f64
+                e.memory_bytes() as f64 / n as f64,
+                if e.boundary().comoving() {
+                    "moving"
+                } else {
+                    "fixed"
+                }
             );
             println!("{row}");
         }
