@@ -31,6 +31,24 @@ pub fn pair_time(r: V3, v: V3) -> Option<f64> {
     Some(c / (-b + disc.sqrt()))
 }
 
+/// [`pair_time`] as one expression, `∞` for a pair that never touches: every case is
+/// computed and the answer selected, so the event loop's pair checks do not branch on the
+/// data (half the pairs scanned recede). The same value as `pair_time` wherever that is `Some`.
+#[inline(always)]
+pub fn pair_time_or_inf(r: V3, v: V3) -> f64 {
+    let b = dot(r, v);
+    let c = norm2(r) - 1.0;
+    let disc = b * b - norm2(v) * c;
+    // For an overlapping approaching pair (c ≤ 0 < −b) the quotient is ≤ 0: time 0.
+    let tau = (c / (-b + disc.max(0.0).sqrt())).max(0.0);
+    let hit = (b < 0.0) & ((c <= 0.0) | (disc > 0.0));
+    if hit {
+        tau
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// Time until a coordinate `x` moving at speed `v` leaves the interval `[lo, hi]`, and the
 /// direction (+1 up, −1 down) in which it leaves; `None` when `v = 0`. Rounding that puts `x`
 /// just outside gives time 0.
@@ -86,6 +104,32 @@ mod tests {
         );
         // A receding overlap is left alone.
         assert_eq!(pair_time([0.999_999_999, 0.0, 0.0], [1.0, 0.0, 0.0]), None);
+    }
+
+    /// The branch-free form gives exactly `pair_time`'s answers, over pairs that miss, graze,
+    /// recede, touch, overlap, or stand still.
+    #[test]
+    fn branch_free_pair_time_is_pair_time() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        for k in 0..200_000 {
+            let scale = if k % 3 == 0 { 1.2 } else { 6.0 };
+            let r = [(); 3].map(|_| rng.gen_range(-scale..scale));
+            let mut v = [(); 3].map(|_| rng.gen_range(-2.0..2.0));
+            if k % 97 == 0 {
+                v = [0.0; 3];
+            }
+            let exact = pair_time(r, v).unwrap_or(f64::INFINITY);
+            assert_eq!(pair_time_or_inf(r, v), exact, "r {r:?} v {v:?}");
+        }
+        assert_eq!(
+            pair_time_or_inf([0.999_999_999, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+            0.0
+        );
+        assert_eq!(
+            pair_time_or_inf([10.0, 0.5, 0.0], [-1.0, 0.0, 0.0]),
+            pair_time([10.0, 0.5, 0.0], [-1.0, 0.0, 0.0]).unwrap()
+        );
     }
 
     #[test]

@@ -27,7 +27,7 @@ use crate::init;
 use crate::observables::{Layout, ObservableSet};
 use crate::params::Scene;
 use crate::particles::Kin;
-use crate::predict::{exit_time, pair_time};
+use crate::predict::{exit_time, pair_time_or_inf};
 use crate::queue::EventQueue;
 use crate::snapshot::Snapshot;
 use crate::stats::Blocks;
@@ -548,11 +548,9 @@ impl Engine {
                     }
                 }
                 let dv = [kp.v[0] + svx - vi[0], kp.v[1] - vi[1], kp.v[2] - vi[2]];
-                if let Some(tau) = pair_time(dr, dv) {
-                    let t = now + tau;
-                    if t < best.0 {
-                        *best = (t, p, kp.stamp);
-                    }
+                let t = now + pair_time_or_inf(dr, dv);
+                if t < best.0 {
+                    *best = (t, p, kp.stamp);
                 }
             }
             p = self.cells.next(p);
