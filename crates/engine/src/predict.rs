@@ -63,6 +63,20 @@ pub fn exit_time(x: f64, v: f64, lo: f64, hi: f64) -> Option<(f64, i8)> {
     }
 }
 
+/// [`exit_time`] as one expression: `(∞, 0)` when `v = 0`, the same time and direction
+/// otherwise.
+#[inline(always)]
+pub fn exit_time_or_inf(x: f64, v: f64, lo: f64, hi: f64) -> (f64, i8) {
+    let up = v > 0.0;
+    let bound = if up { hi } else { lo };
+    let tau = ((bound - x) / v).max(0.0);
+    if v == 0.0 {
+        (f64::INFINITY, 0)
+    } else {
+        (tau, if up { 1 } else { -1 })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -130,6 +144,22 @@ mod tests {
             pair_time_or_inf([10.0, 0.5, 0.0], [-1.0, 0.0, 0.0]),
             pair_time([10.0, 0.5, 0.0], [-1.0, 0.0, 0.0]).unwrap()
         );
+    }
+
+    #[test]
+    fn branch_free_exit_time_is_exit_time() {
+        for &(x, v) in &[
+            (0.5, 2.0),
+            (0.5, -0.5),
+            (1.0 + 1e-16, 1.0),
+            (-1e-16, -1.0),
+            (0.25, 0.0),
+            (0.75, -0.0),
+            (0.3, 1e-300),
+        ] {
+            let exact = exit_time(x, v, 0.0, 1.0).unwrap_or((f64::INFINITY, 0));
+            assert_eq!(exit_time_or_inf(x, v, 0.0, 1.0), exact, "x {x} v {v}");
+        }
     }
 
     #[test]

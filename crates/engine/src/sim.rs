@@ -27,7 +27,7 @@ use crate::init;
 use crate::observables::{Layout, ObservableSet};
 use crate::params::Scene;
 use crate::particles::Kin;
-use crate::predict::{exit_time, pair_time_or_inf};
+use crate::predict::{exit_time_or_inf, pair_time_or_inf};
 use crate::queue::EventQueue;
 use crate::snapshot::Snapshot;
 use crate::stats::Blocks;
@@ -557,7 +557,8 @@ impl Engine {
         }
     }
 
-    /// Next cell crossing of sphere i: time, axis, direction.
+    /// Next cell crossing of sphere i: time, axis, direction. Written so that the signs of
+    /// the velocity and the choice of axis compile to selects, not to branches on the data.
     #[inline(always)]
     fn crossing(&self, i: u32) -> (f64, u8, i8) {
         let k = self.kin[i as usize];
@@ -575,12 +576,12 @@ impl Engine {
             } else {
                 (k.r[a], k.v[a], lo, hi)
             };
-            if let Some((tau, dir)) = exit_time(x, v, lo, hi) {
-                let t = (k.t + tau).max(self.now);
-                if t < best.0 {
-                    best = (t, a as u8, dir);
-                }
-            }
+            let (tau, dir) = exit_time_or_inf(x, v, lo, hi);
+            let t = (k.t + tau).max(self.now);
+            let earlier = t < best.0;
+            best.0 = if earlier { t } else { best.0 };
+            best.1 = if earlier { a as u8 } else { best.1 };
+            best.2 = if earlier { dir } else { best.2 };
         }
         best
     }
