@@ -133,7 +133,8 @@ impl Cells {
             w: l / m as f64,
             l,
             head: vec![NONE; m * m * m],
-            next: vec![NONE; n],
+            // One more slot, always NONE: the "next" of an empty cell's head (see `next_of`).
+            next: vec![NONE; n + 1],
             prev: vec![NONE; n],
         }
     }
@@ -213,6 +214,13 @@ impl Cells {
     #[inline(always)]
     pub fn head(&self, cell: u32) -> u32 {
         self.head[cell as usize]
+    }
+
+    /// The sphere after `p` in its cell, or `NONE` when `p` is `NONE` (the head of an empty
+    /// cell): `NONE` reads the last slot, which is always `NONE`, so there is no branch.
+    #[inline(always)]
+    pub fn next_of(&self, p: u32) -> u32 {
+        self.next[(p as usize).min(self.next.len() - 1)]
     }
 
     /// Next sphere in the same cell.

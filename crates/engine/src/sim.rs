@@ -447,16 +447,46 @@ impl Engine {
             self.scan_comoving(i, ri, ki.v, c, scan, best);
             return;
         }
+        // The cells of a dilute gas are mostly empty, and a branch on whether a cell is would
+        // be mispredicted about as often as not. The fast paths therefore gather the head of
+        // every cell without a branch (a slot is written either way and kept only for a
+        // sphere), try any further spheres of a cell at once (rarer), and then the heads.
         if let Some(offsets) = self.cells.interior_offsets(c, scan) {
             let base = self.cells.index(c) as isize;
+            let mut heads = [NONE; 27];
+            let mut n = 0;
             for &o in offsets {
-                self.scan_cell::<false>(i, ri, ki.v, (base + o) as u32, [0.0; 3], 0.0, best);
+                let h = self.cells.head((base + o) as u32);
+                heads[n] = h;
+                n += usize::from(h != NONE);
+                let mut p = self.cells.next_of(h);
+                while p != NONE {
+                    self.try_pair::<false>(i, ri, ki.v, p, [0.0; 3], 0.0, best);
+                    p = self.cells.next(p);
+                }
+            }
+            for &p in &heads[..n] {
+                self.try_pair::<false>(i, ri, ki.v, p, [0.0; 3], 0.0, best);
             }
         } else if let Some((base, offsets)) = self.cells.padded_offsets(c, scan, self.bnd.sheared())
         {
+            let mut heads = [(NONE, 0usize); 27];
+            let mut n = 0;
             for &o in offsets {
-                let (cell, shift) = self.cells.padded_target((base as isize + o) as usize);
-                self.scan_cell::<false>(i, ri, ki.v, cell, shift, 0.0, best);
+                let pc = (base as isize + o) as usize;
+                let (cell, shift) = self.cells.padded_target(pc);
+                let h = self.cells.head(cell);
+                heads[n] = (h, pc);
+                n += usize::from(h != NONE);
+                let mut p = self.cells.next_of(h);
+                while p != NONE {
+                    self.try_pair::<false>(i, ri, ki.v, p, shift, 0.0, best);
+                    p = self.cells.next(p);
+                }
+            }
+            for &(p, pc) in &heads[..n] {
+                let (_, shift) = self.cells.padded_target(pc);
+                self.try_pair::<false>(i, ri, ki.v, p, shift, 0.0, best);
             }
         } else {
             self.cells
@@ -527,33 +557,52 @@ impl Engine {
         svx: f64,
         best: &mut (f64, u32, u32),
     ) {
-        let now = self.now;
         let mut p = self.cells.head(cell);
         while p != NONE {
-            if p != i {
-                let kp = &self.kin[p as usize];
-                let rp = kp.pos_at(now);
-                let mut dr = [
-                    rp[0] + shift[0] - ri[0],
-                    rp[1] + shift[1] - ri[1],
-                    rp[2] + shift[2] - ri[2],
-                ];
-                if NEAREST_X {
-                    let l = self.bnd.length();
-                    while dr[0] > 0.5 * l {
-                        dr[0] -= l;
-                    }
-                    while dr[0] < -0.5 * l {
-                        dr[0] += l;
-                    }
-                }
-                let dv = [kp.v[0] + svx - vi[0], kp.v[1] - vi[1], kp.v[2] - vi[2]];
-                let t = now + pair_time_or_inf(dr, dv);
-                if t < best.0 {
-                    *best = (t, p, kp.stamp);
-                }
-            }
+            self.try_pair::<NEAREST_X>(i, ri, vi, p, shift, svx, best);
             p = self.cells.next(p);
+        }
+    }
+
+    /// Keeps in `best` the earlier of its collision and that of i with p (through the image
+    /// `shift`, `svx`). Of two at the same time the first found stays, so a scan visits its
+    /// cells and spheres in a fixed order.
+    #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
+    #[inline(always)]
+    fn try_pair<const NEAREST_X: bool>(
+        &self,
+        i: u32,
+        ri: V3,
+        vi: V3,
+        p: u32,
+        shift: V3,
+        svx: f64,
+        best: &mut (f64, u32, u32),
+    ) {
+        if p == i {
+            return;
+        }
+        let now = self.now;
+        let kp = &self.kin[p as usize];
+        let rp = kp.pos_at(now);
+        let mut dr = [
+            rp[0] + shift[0] - ri[0],
+            rp[1] + shift[1] - ri[1],
+            rp[2] + shift[2] - ri[2],
+        ];
+        if NEAREST_X {
+            let l = self.bnd.length();
+            while dr[0] > 0.5 * l {
+                dr[0] -= l;
+            }
+            while dr[0] < -0.5 * l {
+                dr[0] += l;
+            }
+        }
+        let dv = [kp.v[0] + svx - vi[0], kp.v[1] - vi[1], kp.v[2] - vi[2]];
+        let t = now + pair_time_or_inf(dr, dv);
+        if t < best.0 {
+            *best = (t, p, kp.stamp);
         }
     }
 
