@@ -511,6 +511,11 @@ impl Engine {
         let m = self.cells.m();
         let l = self.bnd.length();
         let plan = self.cells.comoving_plan(c, scan, self.bnd.k());
+        // At most 3 rows × 3 planes × 4 columns; one image per row and plane.
+        let mut heads = [(NONE, 0u8); 36];
+        let mut n = 0;
+        let mut images = [([0.0; 3], 0.0); 9];
+        let mut n_images = 0;
         for span in &plan.rows[..plan.n_rows] {
             let (ny, qy) = match (c[1], span.dy) {
                 (0, -1) => (m - 1, -1.0),
@@ -529,16 +534,30 @@ impl Engine {
                     (z, d) => ((z as isize + d as isize) as usize, 0.0),
                 };
                 let shift = [sx, qy * l, qz * l];
+                images[n_images] = (shift, svx);
                 let row = (nz * m + ny) * m;
                 let mut x = span.x0 as usize;
                 for _ in 0..span.nx {
-                    self.scan_cell::<true>(i, ri, vi, (row + x) as u32, shift, svx, best);
+                    // As in `scan_collisions`: heads gathered without a branch.
+                    let h = self.cells.head((row + x) as u32);
+                    heads[n] = (h, n_images as u8);
+                    n += usize::from(h != NONE);
+                    let mut p = self.cells.next_of(h);
+                    while p != NONE {
+                        self.try_pair::<true>(i, ri, vi, p, shift, svx, best);
+                        p = self.cells.next(p);
+                    }
                     x += 1;
                     if x == m {
                         x = 0;
                     }
                 }
+                n_images += 1;
             }
+        }
+        for &(p, img) in &heads[..n] {
+            let (shift, svx) = images[img as usize];
+            self.try_pair::<true>(i, ri, vi, p, shift, svx, best);
         }
     }
 
