@@ -68,7 +68,8 @@ pub fn exit_time(x: f64, v: f64, lo: f64, hi: f64) -> Option<(f64, i8)> {
 #[inline(always)]
 pub fn exit_time_or_inf(x: f64, v: f64, lo: f64, hi: f64) -> (f64, i8) {
     let up = v > 0.0;
-    let bound = if up { hi } else { lo };
+    // An index, not a branch: the compiler would branch on `if up { hi } else { lo }`.
+    let bound = [lo, hi][usize::from(up)];
     let tau = ((bound - x) / v).max(0.0);
     if v == 0.0 {
         (f64::INFINITY, 0)
