@@ -13,8 +13,6 @@
 //! both are tested against.
 
 const NONE: u32 = u32::MAX;
-/// Location tag: in the overflow list.
-const IN_OVERFLOW: u32 = u32::MAX - 1;
 
 #[inline(always)]
 fn less(a: (f64, u32), b: (f64, u32)) -> bool {
@@ -22,15 +20,19 @@ fn less(a: (f64, u32), b: (f64, u32)) -> bool {
 }
 
 /// Event calendar keyed by sphere.
+///
+/// The lists are doubly linked through `next` and `prev` over `n + nb + 2` nodes: the spheres
+/// `0..n`, a header node per bucket (`n + b`), one for the overflow list (`n + nb`), and a
+/// sentinel (`n + nb + 1`) that takes the writes meant for "no node", so that linking and
+/// unlinking never branch on whether a neighbour exists.
 #[derive(Clone, Debug, Default)]
 pub struct EventQueue {
     key: Vec<f64>,
-    /// Bucket index or [`IN_OVERFLOW`].
-    loc: Vec<u32>,
     next: Vec<u32>,
     prev: Vec<u32>,
-    heads: Vec<u32>,
-    overflow: u32,
+    /// Spheres `n` and buckets `nb`.
+    n: usize,
+    nb: usize,
     width: f64,
     t0: f64,
     cur: usize,
@@ -81,6 +83,8 @@ impl EventQueue {
     fn rebuild_with(&mut self, width: f64, t0: f64) {
         let n = self.key.len();
         let nb = (2 * n).next_power_of_two().max(16);
+        self.n = n;
+        self.nb = nb;
         self.width = width;
         self.t0 = t0;
         self.cur = 0;
@@ -88,15 +92,10 @@ impl EventQueue {
         self.fresh = true;
         self.advanced = 0;
         self.moved = 0;
-        self.heads.clear();
-        self.heads.resize(nb, NONE);
-        self.overflow = NONE;
-        self.loc.clear();
-        self.loc.resize(n, NONE);
         self.next.clear();
-        self.next.resize(n, NONE);
+        self.next.resize(n + nb + 2, NONE);
         self.prev.clear();
-        self.prev.resize(n, NONE);
+        self.prev.resize(n + nb + 2, NONE);
         for i in 0..n as u32 {
             self.place(i);
         }
@@ -125,12 +124,24 @@ impl EventQueue {
     #[inline(always)]
     fn bucket(&self, t: f64) -> usize {
         let b = (t - self.t0) / self.width;
-        if b < self.heads.len() as f64 {
+        if b < self.nb as f64 {
             // b may be negative by rounding: `as` saturates it to 0 (the current bucket).
             b as usize
         } else {
-            self.heads.len()
+            self.nb
         }
+    }
+
+    /// The header node of bucket `b` (`b = nb`: the overflow list).
+    #[inline(always)]
+    fn header(&self, b: usize) -> usize {
+        self.n + b
+    }
+
+    /// The node a link to `p` writes: `p`, or the sentinel for `NONE`.
+    #[inline(always)]
+    fn slot(&self, p: u32) -> usize {
+        (p as usize).min(self.n + self.nb + 1)
     }
 
     /// Puts sphere i where its key belongs: keys at or before the current bucket join it.
@@ -138,50 +149,29 @@ impl EventQueue {
     fn place(&mut self, i: u32) {
         let t = self.key[i as usize];
         let b = self.bucket(t).max(self.cur);
-        if b < self.heads.len() {
-            if b == self.cur {
-                if let Some(m) = self.min {
-                    if less((t, i), m) {
-                        self.min = Some((t, i));
-                    }
+        if b == self.cur {
+            if let Some(m) = self.min {
+                if less((t, i), m) {
+                    self.min = Some((t, i));
                 }
             }
-            self.loc[i as usize] = b as u32;
-            let h = self.heads[b];
-            self.link_front(i, h);
-            self.heads[b] = i;
-        } else {
-            self.loc[i as usize] = IN_OVERFLOW;
-            let h = self.overflow;
-            self.link_front(i, h);
-            self.overflow = i;
         }
-    }
-
-    #[inline(always)]
-    fn link_front(&mut self, i: u32, head: u32) {
-        self.next[i as usize] = head;
-        self.prev[i as usize] = NONE;
-        if head != NONE {
-            self.prev[head as usize] = i;
-        }
+        let hdr = self.header(b);
+        let h = self.next[hdr];
+        self.next[i as usize] = h;
+        self.prev[i as usize] = hdr as u32;
+        let s = self.slot(h);
+        self.prev[s] = i;
+        self.next[hdr] = i;
     }
 
     /// Takes sphere i out of its bucket or overflow list.
     #[inline]
     fn unlink(&mut self, i: u32) {
         let (p, nx) = (self.prev[i as usize], self.next[i as usize]);
-        if p == NONE {
-            match self.loc[i as usize] {
-                IN_OVERFLOW => self.overflow = nx,
-                b => self.heads[b as usize] = nx,
-            }
-        } else {
-            self.next[p as usize] = nx;
-        }
-        if nx != NONE {
-            self.prev[nx as usize] = p;
-        }
+        self.next[p as usize] = nx;
+        let s = self.slot(nx);
+        self.prev[s] = p;
     }
 
     /// The earliest `(time, sphere)`; `(∞, _)` when no key is finite.
@@ -191,7 +181,7 @@ impl EventQueue {
             if let Some(m) = self.min {
                 return m;
             }
-            let mut p = self.heads[self.cur];
+            let mut p = self.next[self.header(self.cur)];
             if p == NONE {
                 if !self.advance_bucket() {
                     return (f64::INFINITY, 0);
@@ -222,22 +212,23 @@ impl EventQueue {
     fn advance_bucket(&mut self) -> bool {
         self.cur += 1;
         self.fresh = true;
-        if self.cur >= self.heads.len() {
+        if self.cur >= self.nb {
             // New window starting at the earliest overflow key.
+            let over = self.header(self.nb);
             let mut t_min = f64::INFINITY;
-            let mut p = self.overflow;
+            let mut p = self.next[over];
             while p != NONE {
                 t_min = t_min.min(self.key[p as usize]);
                 p = self.next[p as usize];
             }
             if !t_min.is_finite() {
-                self.cur = self.heads.len() - 1;
+                self.cur = self.nb - 1;
                 return false;
             }
             self.t0 = t_min;
             self.cur = 0;
-            let mut p = self.overflow;
-            self.overflow = NONE;
+            let mut p = self.next[over];
+            self.next[over] = NONE;
             while p != NONE {
                 let nx = self.next[p as usize];
                 self.place(p);
@@ -283,11 +274,7 @@ impl EventQueue {
 
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
-        8 * self.key.capacity()
-            + 4 * (self.loc.capacity()
-                + self.next.capacity()
-                + self.prev.capacity()
-                + self.heads.capacity())
+        8 * self.key.capacity() + 4 * (self.next.capacity() + self.prev.capacity())
     }
 }
 
