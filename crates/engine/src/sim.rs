@@ -41,10 +41,11 @@ pub const SYNC_CPP: u64 = 100;
 pub const COMOVING_MIN_CELLS: usize = 7;
 
 /// Cells per side from which a sheared scene gets co-moving cells by default. Fixed cells
-/// count extra crossings from the mean flow, which grow with the box; co-moving cells scan
-/// about 30% more cells per event (four-column windows in every neighbour row). On the
-/// reference scene they break even between 31 cells per side (N = 8000, 10% slower) and 41
-/// (N = 27 000, 5% faster); see docs/performance.md.
+/// count extra crossings from the mean flow, which grow with the box (and dominate while the
+/// gas heats up from its cold initial state); co-moving cells scan about 30% more cells per
+/// event (four-column windows in every neighbour row). Over a run of the reference scene from
+/// its initial state they break even between 31 cells per side (N = 8000, 19% slower) and 41
+/// (N = 27 000, 8% faster); see docs/performance.md.
 pub const COMOVING_FROM_CELLS: usize = 36;
 
 /// Which neighbour grid an engine uses under shear.
