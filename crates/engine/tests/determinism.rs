@@ -5,7 +5,7 @@
 mod common;
 
 use common::scene;
-use granular_engine::{Engine, Snapshot, Status};
+use granular_engine::{CellFrame, Engine, Snapshot, Status};
 
 fn scene_under_test() -> granular_engine::Scene {
     let mut s = scene(300, 0.05, 0.8, 0.3, 0.2, 1.0);
@@ -28,28 +28,38 @@ fn same_scene_same_numbers() {
 
 #[test]
 fn restored_snapshot_continues_bit_identically() {
-    let s = scene_under_test();
-    let (ea, a) = common::run(&s);
+    // Cells fixed in the box (the default for this small box) and cells moving with the flow.
+    for frame in [CellFrame::Auto, CellFrame::Comoving] {
+        let s = scene_under_test();
+        let mut ea = Engine::new_with_frame(&s, frame).unwrap();
+        assert_eq!(ea.boundary().comoving(), frame == CellFrame::Comoving);
+        ea.run().unwrap();
+        let a = ea.report();
 
-    let mut eb = Engine::new(&s).unwrap();
-    let mut snap = None;
-    while eb.advance().unwrap() == Status::Paused {
-        if snap.is_none() && eb.collisions_per_particle() >= 400.0 {
-            snap = Some(eb.snapshot());
+        let mut eb = Engine::new_with_frame(&s, frame).unwrap();
+        let mut snap = None;
+        while eb.advance().unwrap() == Status::Paused {
+            if snap.is_none() && eb.collisions_per_particle() >= 400.0 {
+                snap = Some(eb.snapshot());
+            }
         }
+        let snap = snap.expect("a synchronisation point half-way");
+        // Through bytes, as a checkpoint would be stored.
+        let bytes = postcard::to_stdvec(&snap).unwrap();
+        let back: Snapshot = postcard::from_bytes(&bytes).unwrap();
+        assert_eq!(back, snap);
+        let mut ec = Engine::restore(back, Some(&s)).unwrap();
+        assert_eq!(ec.boundary().comoving(), frame == CellFrame::Comoving);
+        ec.run().unwrap();
+        let c = ec.report();
+        assert_eq!(
+            a, c,
+            "{frame:?}: restored run differs from the uninterrupted one"
+        );
+        // Name the culprit, were they to differ: the sphere states themselves.
+        assert_eq!(ea.positions(), ec.positions());
+        assert_eq!(ea.spins(), ec.spins());
     }
-    let snap = snap.expect("a synchronisation point half-way");
-    // Through bytes, as a checkpoint would be stored.
-    let bytes = postcard::to_stdvec(&snap).unwrap();
-    let back: Snapshot = postcard::from_bytes(&bytes).unwrap();
-    assert_eq!(back, snap);
-    let mut ec = Engine::restore(back, Some(&s)).unwrap();
-    ec.run().unwrap();
-    let c = ec.report();
-    assert_eq!(a, c, "restored run differs from the uninterrupted one");
-    // Name the culprit, were they to differ: the sphere states themselves.
-    assert_eq!(ea.positions(), ec.positions());
-    assert_eq!(ea.spins(), ec.spins());
 }
 
 #[test]
