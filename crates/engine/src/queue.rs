@@ -82,7 +82,7 @@ impl EventQueue {
     /// Lays every key out again over buckets of `width` starting at `t0`.
     fn rebuild_with(&mut self, width: f64, t0: f64) {
         let n = self.key.len();
-        let nb = (2 * n).next_power_of_two().max(16);
+        let nb = n.next_power_of_two().max(16);
         self.n = n;
         self.nb = nb;
         self.width = width;
