@@ -25,6 +25,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::vec3::V3;
 
+/// Fewest cells per side for cells that move with the mean flow: the neighbour windows of a
+/// cell then never reach the same column twice, and the nearest x image of a pair in them is
+/// unique (they span less than `L/2`). Smaller grids keep their cells fixed in the box.
+pub const COMOVING_MIN_CELLS: usize = 7;
+
 /// Lees–Edwards state: box edge, shear, and the image offset.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Boundary {
@@ -61,13 +66,12 @@ impl Boundary {
         }
     }
 
-    /// The same boundary for cells that move with the mean flow (needs shear and `m ≥ 7`, so
-    /// that the neighbour windows of a cell never reach the same column twice and the nearest
-    /// x image of a pair in them is unique).
+    /// The same boundary for cells that move with the mean flow (needs shear and
+    /// [`COMOVING_MIN_CELLS`] cells per side).
     pub fn new_comoving(l: f64, gamma: f64, m: usize) -> Self {
         assert!(
-            gamma != 0.0 && m >= 7,
-            "co-moving cells need shear and m ≥ 7"
+            gamma != 0.0 && m >= COMOVING_MIN_CELLS,
+            "co-moving cells need shear and m ≥ {COMOVING_MIN_CELLS}"
         );
         Boundary {
             comoving: true,
@@ -106,7 +110,7 @@ impl Boundary {
         a * (self.delta0 + self.gl * t) / m
     }
 
-    /// `x` modulo L, in `[0, L)` ([`reduce`] with a multiplication for the division).
+    /// `x` modulo L, in `[0, L)`, without the library remainder (or a division).
     #[inline(always)]
     pub fn reduce(&self, x: f64) -> f64 {
         let l = self.l;
@@ -240,19 +244,6 @@ impl Boundary {
     pub fn length(&self) -> f64 {
         self.l
     }
-}
-
-/// `x` modulo `l`, in `[0, l)`, without the library remainder.
-#[inline(always)]
-pub fn reduce(x: f64, l: f64) -> f64 {
-    let mut r = x - (x / l) as i64 as f64 * l;
-    if r < 0.0 {
-        r += l;
-    }
-    if r >= l {
-        r -= l;
-    }
-    r
 }
 
 #[cfg(test)]

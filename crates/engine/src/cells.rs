@@ -412,56 +412,19 @@ impl Cells {
 }
 
 impl Cells {
-    /// Co-moving cells (see `boundary.rs`): calls `f(cell, shift_r, shift_vx)` for the cells
-    /// of `scan` around cell `c`, where cell `(cx, cy, cz)` is column `cx` of row `cy`'s own
-    /// frame. Row `cy ± 1` slides by `±D = ±(k + f) w` against row `cy`, so the neighbours of
-    /// `c` there are the four columns `cx − k − 2 … cx − k + 1` above and `cx + k − 1 … cx + k
-    /// + 2` below, for every row, the sheared face included. The shift carries the y and z
-    /// images and, across the sheared face, the Lees–Edwards offset and velocity; the x image
-    /// is left to the caller (the nearest one: the windows span less than `L/2` when `M ≥ 7`).
+    /// Co-moving cells (see `boundary.rs`): the rows, planes and columns a scan of `scan`
+    /// around cell `c` visits, for the window shift `k`. Cell `(cx, cy, cz)` is column `cx` of
+    /// row `cy`'s own frame. Row `cy ± 1` slides by `±D = ±(k + f) w` against row `cy`, so the
+    /// neighbours of `c` there are the four columns `cx − k − 2 … cx − k + 1` above and
+    /// `cx + k − 1 … cx + k + 2` below, for every row, the sheared face included. The caller
+    /// adds the y and z images and, across the sheared face, the Lees–Edwards offset and
+    /// velocity; pairs take their nearest x image (the windows span less than `L/2` when
+    /// `M ≥ 7`).
     ///
     /// [`Scan::Face`] along x visits the column that entered each of the three rows' windows,
     /// along z the next plane of all three windows, and along y the window of the row beyond
     /// (the caller adds, with [`Scan::Column`], the one column of the row left behind that the
     /// move brought into view).
-    #[inline(always)]
-    pub fn for_each_neighbour_comoving(
-        &self,
-        c: [usize; 3],
-        scan: Scan,
-        bnd: &Boundary,
-        t: f64,
-        mut f: impl FnMut(u32, V3, f64),
-    ) {
-        let m = self.m as isize;
-        let l = self.l;
-        let plan = self.comoving_plan(c, scan, bnd.k());
-        for span in &plan.rows[..plan.n_rows] {
-            let (ny, qy) = wrap(c[1] as isize + span.dy as isize, m);
-            let (sx, svx) = if qy != 0 {
-                (qy as f64 * bnd.delta_eff(t), qy as f64 * bnd.gl())
-            } else {
-                (0.0, 0.0)
-            };
-            let sy = qy as f64 * l;
-            for dz in plan.dz.0..=plan.dz.1 {
-                let (nz, qz) = wrap(c[2] as isize + dz as isize, m);
-                let sz = qz as f64 * l;
-                let row = (nz as usize * self.m + ny as usize) * self.m;
-                let mut x = span.x0 as usize;
-                for _ in 0..span.nx {
-                    f((row + x) as u32, [sx, sy, sz], svx);
-                    x += 1;
-                    if x == self.m {
-                        x = 0;
-                    }
-                }
-            }
-        }
-    }
-
-    /// The rows, planes and columns a co-moving scan of `scan` around cell `c` visits, for the
-    /// window shift `k` (see [`Cells::for_each_neighbour_comoving`]).
     #[inline(always)]
     pub fn comoving_plan(&self, c: [usize; 3], scan: Scan, k: usize) -> ComovingPlan {
         let m = self.m as isize;

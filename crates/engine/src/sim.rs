@@ -18,7 +18,7 @@
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-use crate::boundary::{reduce, Boundary};
+use crate::boundary::Boundary;
 use crate::cells::{Cells, Scan, NONE};
 use crate::collision::CollisionRule;
 use crate::counters::Counters;
@@ -36,9 +36,7 @@ use crate::vec3::{add, norm2, scale, sub, V3};
 /// Collisions per particle between synchronisations (clock rebase, rebuild, snapshot point).
 pub const SYNC_CPP: u64 = 100;
 
-/// Fewest cells per side for cells that move with the mean flow (sheared scenes); smaller
-/// grids keep their cells fixed in the box (see `boundary.rs`).
-pub const COMOVING_MIN_CELLS: usize = 7;
+pub use crate::boundary::COMOVING_MIN_CELLS;
 
 /// Cells per side from which a sheared scene gets co-moving cells by default. Fixed cells
 /// count extra crossings from the mean flow, which grow with the box (and dominate while the
@@ -497,8 +495,8 @@ impl Engine {
         }
     }
 
-    /// [`Cells::for_each_neighbour_comoving`] unrolled for the event loop: the same plan, the
-    /// same images, with the wraps of rows and planes done by comparison.
+    /// The co-moving scan: the rows, planes and columns of [`Cells::comoving_plan`], with
+    /// their images, the wraps of rows and planes done by comparison.
     #[inline(always)]
     fn scan_comoving(
         &self,
@@ -756,7 +754,7 @@ impl Engine {
                 // Keep the stored x in the box (the cells, not x, wrap here).
                 let x = &mut self.kin[iu].r[0];
                 if !(0.0..l).contains(x) {
-                    *x = reduce(*x, l);
+                    *x = self.bnd.reduce(*x);
                 }
             }
             2 => {
@@ -775,7 +773,7 @@ impl Engine {
                 let x = self.kin[iu].r[0];
                 c[0] = self
                     .cells
-                    .coord_of(reduce(x - self.bnd.row_shift(c[1], now), l));
+                    .coord_of(self.bnd.reduce(x - self.bnd.row_shift(c[1], now)));
                 // Moving up, the new column b is a − k − 1 or a − k (mod M) of the old a, and
                 // the old row, now below, is seen through columns b + k − 1 … b + k + 2: one
                 // more than before, a − 2 or a + 2. Moving down, b is a + k or a + k + 1 and
@@ -894,7 +892,7 @@ impl Engine {
     /// Brings every sphere to now, rebases the clock to zero and rebuilds cells and queue.
     fn sync(&mut self) {
         let now = self.now;
-        let (comoving, l) = (self.bnd.comoving(), self.bnd.length());
+        let comoving = self.bnd.comoving();
         for k in &mut self.kin {
             k.advance(now);
             k.t = 0.0;
@@ -902,7 +900,7 @@ impl Engine {
             if comoving {
                 // Co-moving cells let x leave the box between events; the physics does not
                 // care, the precision of long runs does.
-                k.r[0] = reduce(k.r[0], l);
+                k.r[0] = self.bnd.reduce(k.r[0]);
             }
         }
         for t in &mut self.t_last {
@@ -932,7 +930,7 @@ impl Engine {
             let mut c = self.cells.cell_of(self.kin[i].r);
             if self.bnd.comoving() {
                 let x = self.kin[i].r[0] - self.bnd.row_shift(c[1], self.now);
-                c[0] = self.cells.coord_of(reduce(x, self.bnd.length()));
+                c[0] = self.cells.coord_of(self.bnd.reduce(x));
             }
             let idx = self.cells.index(c);
             self.kin[i].cell = Cells::pack(c);
@@ -959,7 +957,6 @@ impl Engine {
 
     /// Positions of every sphere now, in the box (for tests and diagnostics).
     pub fn positions(&self) -> Vec<V3> {
-        let l = self.bnd.length();
         let comoving = self.bnd.comoving();
         self.kin
             .iter()
@@ -967,7 +964,7 @@ impl Engine {
                 let mut r = k.pos_at(self.now);
                 if comoving {
                     // Co-moving cells do not wrap x at the box edge (see `cross_comoving`).
-                    r[0] = reduce(r[0], l);
+                    r[0] = self.bnd.reduce(r[0]);
                 }
                 r
             })
