@@ -450,6 +450,8 @@ impl Engine {
         // be mispredicted about as often as not. The fast paths therefore gather the head of
         // every cell without a branch (a slot is written either way and kept only for a
         // sphere), try any further spheres of a cell at once (rarer), and then the heads.
+        // The gathering is written out in each walk (here, below and in `scan_comoving`): a
+        // shared helper taking the array and its length by reference measured 3–9% slower.
         if let Some(offsets) = self.cells.interior_offsets(c, scan) {
             let base = self.cells.index(c) as isize;
             let mut heads = [NONE; 27];
