@@ -378,16 +378,7 @@ impl Cells {
             if scan == Scan::EpochColumn && le != 1 {
                 continue;
             }
-            let (mut x_lo, mut x_hi) = match le {
-                0 => (cx - 1, cx + 1),
-                1 => (cx - k - 2, cx - k + 1),
-                _ => (cx + k - 1, cx + k + 2),
-            };
-            match scan {
-                Scan::Face { dim: 0, dir } if dir > 0 => x_lo = x_hi,
-                Scan::Face { dim: 0, .. } | Scan::EpochColumn => x_hi = x_lo,
-                _ => {}
-            }
+            let (x_lo, x_hi) = window(cx, k, le, scan);
             let (sx0, svx) = if le != 0 {
                 if delta.is_nan() {
                     delta = bnd.delta_eff(t);
@@ -449,17 +440,7 @@ impl Cells {
             dz,
         };
         for dy in dy_lo..=dy_hi {
-            let (mut x_lo, mut x_hi) = match dy {
-                0 => (cx - 1, cx + 1),
-                1 => (cx - k - 2, cx - k + 1),
-                _ => (cx + k - 1, cx + k + 2),
-            };
-            match scan {
-                Scan::Face { dim: 0, dir } if dir > 0 => x_lo = x_hi,
-                Scan::Face { dim: 0, .. } | Scan::EpochColumn => x_hi = x_lo,
-                Scan::Column { cx: col, .. } => (x_lo, x_hi) = (col as isize, col as isize),
-                _ => {}
-            }
+            let (x_lo, x_hi) = window(cx, k, dy as isize, scan);
             plan.rows[plan.n_rows] = RowSpan {
                 dy,
                 x0: wrap(x_lo, m).0 as u32,
@@ -492,6 +473,25 @@ pub struct ComovingPlan {
     pub n_rows: usize,
     /// First and last plane offset.
     pub dz: (i8, i8),
+}
+
+/// The first and last column (unwrapped) that `scan` visits, from a cell in column `cx`, in a
+/// row that is slid against it by `side` (0: not slid, +1: the row above a sliding boundary,
+/// shifted by `k`, −1: the row below): three columns, or four across a sliding boundary, and of
+/// those only the one entered by an x move, the epoch column, or the column asked for.
+#[inline(always)]
+fn window(cx: isize, k: isize, side: isize, scan: Scan) -> (isize, isize) {
+    let (lo, hi) = match side {
+        0 => (cx - 1, cx + 1),
+        1 => (cx - k - 2, cx - k + 1),
+        _ => (cx + k - 1, cx + k + 2),
+    };
+    match scan {
+        Scan::Face { dim: 0, dir } if dir > 0 => (hi, hi),
+        Scan::Face { dim: 0, .. } | Scan::EpochColumn => (lo, lo),
+        Scan::Column { cx: col, .. } => (col as isize, col as isize),
+        _ => (lo, hi),
+    }
 }
 
 /// `(c mod m, c div m)` for `−3m < c < 3m`, without a division.
