@@ -4,6 +4,11 @@
 //! (including jobs that failed for good), 2 for bad input (flags, grid files, store files),
 //! 130 when a second Ctrl-C made `sweep run` quit at once.
 
+/// Large engine arrays (N = 10^5 and more) take many TLB entries with 4 KiB pages; mimalloc
+/// asks for transparent huge pages on them (docs/performance.md: +30% at N = 250 000).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 mod args;
 mod bench;
 mod cost;
