@@ -46,6 +46,26 @@ pub enum Scan {
     },
 }
 
+/// The linear offsets of the cells a fast scan visits, by their number (so that the walks
+/// are compiled for each).
+#[derive(Clone, Copy, Debug)]
+pub enum Offsets<'a> {
+    /// A whole neighbourhood.
+    Full(&'a [isize; 27]),
+    /// The new cells after a move.
+    Face(&'a [isize; 9]),
+}
+
+impl Offsets<'_> {
+    /// The offsets as a slice.
+    pub fn as_slice(&self) -> &[isize] {
+        match self {
+            Offsets::Full(o) => &o[..],
+            Offsets::Face(o) => &o[..],
+        }
+    }
+}
+
 /// The cell lists.
 #[derive(Clone, Debug)]
 pub struct Cells {
@@ -269,14 +289,16 @@ impl Cells {
     /// For a cell away from every face of the box, the linear offsets of the cells of `scan`
     /// around it (their images need no shift); `None` for cells at a face.
     #[inline(always)]
-    pub fn interior_offsets(&self, c: [usize; 3], scan: Scan) -> Option<&[isize]> {
+    pub fn interior_offsets(&self, c: [usize; 3], scan: Scan) -> Option<Offsets<'_>> {
         let inner = |x: usize| x >= 1 && x + 2 <= self.m;
         if !(inner(c[0]) && inner(c[1]) && inner(c[2])) {
             return None;
         }
         match scan {
-            Scan::Full => Some(&self.full_offsets),
-            Scan::Face { dim, dir } => Some(&self.face_offsets[dim][usize::from(dir > 0)]),
+            Scan::Full => Some(Offsets::Full(&self.full_offsets)),
+            Scan::Face { dim, dir } => {
+                Some(Offsets::Face(&self.face_offsets[dim][usize::from(dir > 0)]))
+            }
             Scan::EpochColumn | Scan::Column { .. } => None,
         }
     }
@@ -290,19 +312,17 @@ impl Cells {
         c: [usize; 3],
         scan: Scan,
         sheared: bool,
-    ) -> Option<(usize, &[isize])> {
-        if matches!(scan, Scan::EpochColumn | Scan::Column { .. })
-            || (sheared && (c[1] == 0 || c[1] + 1 == self.m))
-        {
+    ) -> Option<(usize, Offsets<'_>)> {
+        let offsets = match scan {
+            Scan::Full => Offsets::Full(&self.padded_full),
+            Scan::Face { dim, dir } => Offsets::Face(&self.padded_face[dim][usize::from(dir > 0)]),
+            Scan::EpochColumn | Scan::Column { .. } => return None,
+        };
+        if sheared && (c[1] == 0 || c[1] + 1 == self.m) {
             return None;
         }
         let pm = self.m + 2;
         let base = ((c[2] + 1) * pm + c[1] + 1) * pm + c[0] + 1;
-        let offsets: &[isize] = match scan {
-            Scan::Full => &self.padded_full,
-            Scan::Face { dim, dir } => &self.padded_face[dim][usize::from(dir > 0)],
-            Scan::EpochColumn | Scan::Column { .. } => &[],
-        };
         Some((base, offsets))
     }
 
@@ -330,13 +350,13 @@ impl Cells {
         // Fast path: a cell away from every face has plain neighbours at fixed offsets.
         if let Some(offsets) = self.interior_offsets(c, scan) {
             let base = self.index(c) as isize;
-            for &o in offsets {
+            for &o in offsets.as_slice() {
                 f((base + o) as u32, [0.0; 3], 0.0);
             }
             return;
         }
         if let Some((base, offsets)) = self.padded_offsets(c, scan, bnd.sheared()) {
-            for &o in offsets {
+            for &o in offsets.as_slice() {
                 let (cell, shift) = self.padded_target((base as isize + o) as usize);
                 f(cell, shift, 0.0);
             }

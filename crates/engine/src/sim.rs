@@ -19,7 +19,7 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::boundary::Boundary;
-use crate::cells::{Cells, Scan, NONE};
+use crate::cells::{Cells, Offsets, Scan, NONE};
 use crate::collision::CollisionRule;
 use crate::counters::Counters;
 use crate::error::{EngineError, SceneError};
@@ -57,6 +57,10 @@ pub enum CellFrame {
     /// [`COMOVING_MIN_CELLS`] cells per side).
     Comoving,
 }
+
+/// The image shift of a plain neighbour: `x + (−0) = x` for every `x` (while `x + 0` turns
+/// `−0` into `+0`), so the compiler drops the additions.
+const NO_SHIFT: V3 = [-0.0; 3];
 
 /// Initial temperatures `T0 = θ0` (units of the initial state).
 const T0: f64 = 1.0;
@@ -450,50 +454,88 @@ impl Engine {
         // be mispredicted about as often as not. The fast paths therefore gather the head of
         // every cell without a branch (a slot is written either way and kept only for a
         // sphere), try any further spheres of a cell at once (rarer), and then the heads.
-        // The gathering is written out in each walk (here, below and in `scan_comoving`): a
-        // shared helper taking the array and its length by reference measured 3–9% slower.
+        // The gathering is written out in each walk (`walk_interior`, `walk_padded`,
+        // `scan_comoving`): a shared helper taking the array and its length by reference
+        // measured 3–9% slower. The walks are compiled for 9 and 27 cells, so the array of
+        // heads is as long as the scan.
         if let Some(offsets) = self.cells.interior_offsets(c, scan) {
             let base = self.cells.index(c) as isize;
-            let mut heads = [NONE; 27];
-            let mut n = 0;
-            for &o in offsets {
-                let h = self.cells.head((base + o) as u32);
-                heads[n] = h;
-                n += usize::from(h != NONE);
-                let mut p = self.cells.next_of(h);
-                while p != NONE {
-                    self.try_pair::<false>(i, ri, ki.v, p, [0.0; 3], 0.0, best);
-                    p = self.cells.next(p);
-                }
-            }
-            for &p in &heads[..n] {
-                self.try_pair::<false>(i, ri, ki.v, p, [0.0; 3], 0.0, best);
+            match offsets {
+                Offsets::Face(o) => self.walk_interior(i, ri, ki.v, base, o, best),
+                Offsets::Full(o) => self.walk_interior(i, ri, ki.v, base, o, best),
             }
         } else if let Some((base, offsets)) = self.cells.padded_offsets(c, scan, self.bnd.sheared())
         {
-            let mut heads = [(NONE, 0usize); 27];
-            let mut n = 0;
-            for &o in offsets {
-                let pc = (base as isize + o) as usize;
-                let (cell, shift) = self.cells.padded_target(pc);
-                let h = self.cells.head(cell);
-                heads[n] = (h, pc);
-                n += usize::from(h != NONE);
-                let mut p = self.cells.next_of(h);
-                while p != NONE {
-                    self.try_pair::<false>(i, ri, ki.v, p, shift, 0.0, best);
-                    p = self.cells.next(p);
-                }
-            }
-            for &(p, pc) in &heads[..n] {
-                let (_, shift) = self.cells.padded_target(pc);
-                self.try_pair::<false>(i, ri, ki.v, p, shift, 0.0, best);
+            match offsets {
+                Offsets::Face(o) => self.walk_padded(i, ri, ki.v, base, o, best),
+                Offsets::Full(o) => self.walk_padded(i, ri, ki.v, base, o, best),
             }
         } else {
             self.cells
                 .for_each_neighbour_general(c, scan, &self.bnd, now, |cell, shift, svx| {
                     self.scan_cell::<false>(i, ri, ki.v, cell, shift, svx, best);
                 });
+        }
+    }
+
+    /// The walk of a cell away from every face: `K` cells at fixed offsets from `base`, all
+    /// seen as they are (see `scan_collisions` on the gathering of heads).
+    #[inline(always)]
+    fn walk_interior<const K: usize>(
+        &self,
+        i: u32,
+        ri: V3,
+        vi: V3,
+        base: isize,
+        offsets: &[isize; K],
+        best: &mut (f64, u32, u32),
+    ) {
+        let mut heads = [NONE; K];
+        let mut n = 0;
+        for &o in offsets {
+            let h = self.cells.head((base + o) as u32);
+            heads[n] = h;
+            n += usize::from(h != NONE);
+            let mut p = self.cells.next_of(h);
+            while p != NONE {
+                self.try_pair::<false>(i, ri, vi, p, NO_SHIFT, -0.0, best);
+                p = self.cells.next(p);
+            }
+        }
+        for &p in &heads[..n] {
+            self.try_pair::<false>(i, ri, vi, p, NO_SHIFT, -0.0, best);
+        }
+    }
+
+    /// The walk of a cell at a periodic face: `K` cells of the padded grid around `base`, each
+    /// a real cell seen through its image.
+    #[inline(always)]
+    fn walk_padded<const K: usize>(
+        &self,
+        i: u32,
+        ri: V3,
+        vi: V3,
+        base: usize,
+        offsets: &[isize; K],
+        best: &mut (f64, u32, u32),
+    ) {
+        let mut heads = [(NONE, 0u32); K];
+        let mut n = 0;
+        for &o in offsets {
+            let pc = (base as isize + o) as usize;
+            let (cell, shift) = self.cells.padded_target(pc);
+            let h = self.cells.head(cell);
+            heads[n] = (h, pc as u32);
+            n += usize::from(h != NONE);
+            let mut p = self.cells.next_of(h);
+            while p != NONE {
+                self.try_pair::<false>(i, ri, vi, p, shift, 0.0, best);
+                p = self.cells.next(p);
+            }
+        }
+        for &(p, pc) in &heads[..n] {
+            let (_, shift) = self.cells.padded_target(pc as usize);
+            self.try_pair::<false>(i, ri, vi, p, shift, 0.0, best);
         }
     }
 
