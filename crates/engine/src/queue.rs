@@ -34,6 +34,8 @@ pub struct EventQueue {
     n: usize,
     nb: usize,
     width: f64,
+    /// `1/width`: a bucket is found by a multiplication (monotone in `t` like the quotient).
+    inv_width: f64,
     t0: f64,
     cur: usize,
     /// The earliest `(key, sphere)` of the current bucket, when known.
@@ -86,6 +88,7 @@ impl EventQueue {
         self.n = n;
         self.nb = nb;
         self.width = width;
+        self.inv_width = 1.0 / width;
         self.t0 = t0;
         self.cur = 0;
         self.min = None;
@@ -123,7 +126,7 @@ impl EventQueue {
     /// Bucket of time `t`, saturated at `nb` (overflow).
     #[inline(always)]
     fn bucket(&self, t: f64) -> usize {
-        let b = (t - self.t0) / self.width;
+        let b = (t - self.t0) * self.inv_width;
         if b < self.nb as f64 {
             // b may be negative by rounding: `as` saturates it to 0 (the current bucket).
             b as usize
