@@ -177,8 +177,9 @@ impl EventQueue {
         self.prev[s] = p;
     }
 
-    /// The earliest `(time, sphere)`; `(∞, _)` when no key is finite.
-    #[inline]
+    /// The earliest `(time, sphere)`; `(∞, _)` when no key is finite. Always inlined: once
+    /// per event, in the event loop.
+    #[inline(always)]
     pub fn peek(&mut self) -> (f64, u32) {
         loop {
             if let Some(m) = self.min {
@@ -196,16 +197,16 @@ impl EventQueue {
             let mut count = 0u32;
             while p != NONE {
                 let kp = (self.key[p as usize], p);
-                if less(kp, best) {
-                    best = kp;
-                }
+                // Which of two random keys is earlier is a coin toss for a branch: select.
+                let earlier = (kp.0 < best.0) | ((kp.0 == best.0) & (kp.1 < best.1));
+                best.0 = if earlier { kp.0 } else { best.0 };
+                best.1 = if earlier { kp.1 } else { best.1 };
                 count += 1;
                 p = self.next[p as usize];
             }
-            if self.fresh {
-                self.fresh = false;
-                self.moved += count;
-            }
+            // Counted once per bucket, without a branch.
+            self.moved += count * u32::from(self.fresh);
+            self.fresh = false;
             self.min = Some(best);
         }
     }

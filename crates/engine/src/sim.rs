@@ -62,6 +62,14 @@ pub enum CellFrame {
 /// `−0` into `+0`), so the compiler drops the additions.
 const NO_SHIFT: V3 = [-0.0; 3];
 
+/// The compiled variants of the event loop, by neighbour grid: no shear (`PLAIN`), shear with
+/// cells fixed in the box (`LAB`), shear with co-moving cells (`MOVING`). The hot functions
+/// take the variant as a constant, so each is compiled without the tests of the others
+/// (docs/performance.md: 5% fewer instructions for the unsheared scenes).
+const PLAIN: u8 = 0;
+const LAB: u8 = 1;
+const MOVING: u8 = 2;
+
 /// Initial temperatures `T0 = θ0` (units of the initial state).
 const T0: f64 = 1.0;
 
@@ -312,6 +320,27 @@ impl Engine {
     /// Like [`Engine::advance`], but also stops once `limit` collisions are done. Stopping
     /// there changes nothing in the state: the run goes on exactly as if it had not stopped.
     pub fn advance_to(&mut self, limit: u64) -> Result<Status, EngineError> {
+        match self.variant() {
+            PLAIN => self.advance_in::<PLAIN>(limit),
+            LAB => self.advance_in::<LAB>(limit),
+            _ => self.advance_in::<MOVING>(limit),
+        }
+    }
+
+    /// The variant of the event loop for this engine's grid (fixed at construction).
+    fn variant(&self) -> u8 {
+        if self.bnd.comoving() {
+            MOVING
+        } else if self.bnd.sheared() {
+            LAB
+        } else {
+            PLAIN
+        }
+    }
+
+    /// [`Engine::advance_to`] compiled for variant `F` of the event loop.
+    fn advance_in<const F: u8>(&mut self, limit: u64) -> Result<Status, EngineError> {
+        debug_assert_eq!(F, self.variant());
         if self.finished() {
             return Ok(Status::Finished);
         }
@@ -328,7 +357,7 @@ impl Engine {
                     self.take_sample();
                 } else {
                     self.now = self.next_epoch;
-                    self.epoch_event();
+                    self.epoch_event::<F>();
                 }
                 continue;
             }
@@ -357,10 +386,10 @@ impl Engine {
                 let j = e.partner;
                 if self.kin[j as usize].stamp != e.partner_stamp {
                     self.counters.stale += 1;
-                    self.repredict(i);
+                    self.repredict::<F>(i);
                     continue;
                 }
-                self.collide(i, j)?;
+                self.collide::<F>(i, j)?;
                 if self.counters.collisions >= self.target {
                     return Ok(Status::Finished);
                 }
@@ -377,7 +406,7 @@ impl Engine {
                     return Ok(Status::Limit);
                 }
             } else {
-                self.cross(i, e.cross_dim as usize, e.cross_dir);
+                self.cross::<F>(i, e.cross_dim as usize, e.cross_dir);
             }
         }
     }
@@ -389,7 +418,7 @@ impl Engine {
     }
 
     /// Executes the collision of i and j now.
-    fn collide(&mut self, i: u32, j: u32) -> Result<(), EngineError> {
+    fn collide<const F: u8>(&mut self, i: u32, j: u32) -> Result<(), EngineError> {
         let now = self.now;
         let (iu, ju) = (i as usize, j as usize);
         self.kin[iu].advance(now);
@@ -434,19 +463,19 @@ impl Engine {
                 }
             }
         }
-        self.repredict(i);
-        self.repredict(j);
+        self.repredict::<F>(i);
+        self.repredict::<F>(j);
         Ok(())
     }
 
     /// Earliest collision of sphere i among the cells of `scan`, given now.
     #[inline(always)]
-    fn scan_collisions(&self, i: u32, scan: Scan, best: &mut (f64, u32, u32)) {
+    fn scan_collisions<const F: u8>(&self, i: u32, scan: Scan, best: &mut (f64, u32, u32)) {
         let now = self.now;
         let ki = self.kin[i as usize];
         let ri = ki.pos_at(now);
         let c = Cells::unpack(ki.cell);
-        if self.bnd.comoving() {
+        if F == MOVING {
             self.scan_comoving(i, ri, ki.v, c, scan, best);
             return;
         }
@@ -464,8 +493,7 @@ impl Engine {
                 Offsets::Face(o) => self.walk_interior(i, ri, ki.v, base, o, best),
                 Offsets::Full(o) => self.walk_interior(i, ri, ki.v, base, o, best),
             }
-        } else if let Some((base, offsets)) = self.cells.padded_offsets(c, scan, self.bnd.sheared())
-        {
+        } else if let Some((base, offsets)) = self.cells.padded_offsets(c, scan, F == LAB) {
             match offsets {
                 Offsets::Face(o) => self.walk_padded(i, ri, ki.v, base, o, best),
                 Offsets::Full(o) => self.walk_padded(i, ri, ki.v, base, o, best),
@@ -671,13 +699,13 @@ impl Engine {
     /// Next cell crossing of sphere i: time, axis, direction. Written so that the signs of
     /// the velocity and the choice of axis compile to selects, not to branches on the data.
     #[inline(always)]
-    fn crossing(&self, i: u32) -> (f64, u8, i8) {
+    fn crossing<const F: u8>(&self, i: u32) -> (f64, u8, i8) {
         let k = self.kin[i as usize];
         let c = Cells::unpack(k.cell);
         let mut best = (f64::INFINITY, 0u8, 0i8);
         for (a, &ca) in c.iter().enumerate() {
             let (lo, hi) = self.cells.bounds(ca);
-            let (x, v, lo, hi) = if a == 0 && self.bnd.comoving() {
+            let (x, v, lo, hi) = if a == 0 && F == MOVING {
                 // In the frame of the row: the position from the column's lower edge (nearest
                 // image) and the velocity relative to the row.
                 let h = 0.5 * self.bnd.length();
@@ -698,16 +726,16 @@ impl Engine {
     }
 
     /// Predicts every event of sphere i afresh and requeues it.
-    fn repredict(&mut self, i: u32) {
-        let p = self.predict_full(i);
+    fn repredict<const F: u8>(&mut self, i: u32) {
+        let p = self.predict_full::<F>(i);
         self.ev[i as usize] = p;
         self.queue.update(i, p.key());
     }
 
-    fn predict_full(&self, i: u32) -> Predicted {
+    fn predict_full<const F: u8>(&self, i: u32) -> Predicted {
         let mut best = (f64::INFINITY, NONE, 0);
-        self.scan_collisions(i, Scan::Full, &mut best);
-        let (cross_t, cross_dim, cross_dir) = self.crossing(i);
+        self.scan_collisions::<F>(i, Scan::Full, &mut best);
+        let (cross_t, cross_dim, cross_dir) = self.crossing::<F>(i);
         Predicted {
             coll_t: best.0,
             cross_t,
@@ -718,9 +746,11 @@ impl Engine {
         }
     }
 
-    /// Moves sphere i into the next cell along `dim` in direction `dir`.
-    fn cross(&mut self, i: u32, dim: usize, dir: i8) {
-        if self.bnd.comoving() {
+    /// Moves sphere i into the next cell along `dim` in direction `dir`. Out of line, as the
+    /// compiler chose before the loop had variants: inlined, the loop ran no faster.
+    #[inline(never)]
+    fn cross<const F: u8>(&mut self, i: u32, dim: usize, dir: i8) {
+        if F == MOVING {
             self.cross_comoving(i, dim, dir);
             return;
         }
@@ -733,7 +763,7 @@ impl Engine {
         let nc = c[dim] as isize + dir as isize;
         let mut full = false;
         if nc < 0 || nc >= m {
-            if dim == 1 && self.bnd.sheared() {
+            if dim == 1 && F == LAB {
                 let Kin { r, v, .. } = &mut self.kin[iu];
                 self.bnd.wrap_y(r, v, now, dir);
                 c[1] = if dir > 0 { 0 } else { (m - 1) as usize };
@@ -753,14 +783,14 @@ impl Engine {
         self.kin[iu].cell = Cells::pack(c);
         self.counters.cell_crossings += 1;
         if full {
-            self.repredict(i);
+            self.repredict::<F>(i);
             return;
         }
         let mut p = self.ev[iu];
         let mut best = (p.coll_t, p.partner, p.partner_stamp);
-        self.scan_collisions(i, Scan::Face { dim, dir }, &mut best);
+        self.scan_collisions::<F>(i, Scan::Face { dim, dir }, &mut best);
         (p.coll_t, p.partner, p.partner_stamp) = best;
-        (p.cross_t, p.cross_dim, p.cross_dir) = self.crossing(i);
+        (p.cross_t, p.cross_dim, p.cross_dir) = self.crossing::<F>(i);
         self.ev[iu] = p;
         self.queue.update(i, p.key());
     }
@@ -848,21 +878,21 @@ impl Engine {
         self.counters.cell_crossings += 1;
         if dim == 1 && extra.is_none() {
             // Rounding put the sphere outside both expected columns: look everywhere.
-            self.repredict(i);
+            self.repredict::<MOVING>(i);
             return;
         }
         let mut p = self.ev[iu];
         let mut best = (p.coll_t, p.partner, p.partner_stamp);
-        self.scan_collisions(i, Scan::Face { dim, dir }, &mut best);
+        self.scan_collisions::<MOVING>(i, Scan::Face { dim, dir }, &mut best);
         if let Some(col) = extra {
             let scan = Scan::Column {
                 dy: -dir,
                 cx: col as u32,
             };
-            self.scan_collisions(i, scan, &mut best);
+            self.scan_collisions::<MOVING>(i, scan, &mut best);
         }
         (p.coll_t, p.partner, p.partner_stamp) = best;
-        (p.cross_t, p.cross_dim, p.cross_dir) = self.crossing(i);
+        (p.cross_t, p.cross_dim, p.cross_dir) = self.crossing::<MOVING>(i);
         self.ev[iu] = p;
         self.queue.update(i, p.key());
     }
@@ -870,28 +900,28 @@ impl Engine {
     /// The Lees–Edwards offset passed a cell width (lab-frame cells: the top row gains a
     /// column of neighbours), or adjacent rows slid by another cell width (co-moving cells:
     /// every row gains a column of neighbours in the row above).
-    fn epoch_event(&mut self) {
+    fn epoch_event<const F: u8>(&mut self) {
         self.bnd.advance_epoch();
         self.next_epoch = self.bnd.next_epoch_time();
         self.counters.epochs += 1;
         let m = self.cells.m();
-        let rows = if self.bnd.comoving() { 0..m } else { m - 1..m };
+        let rows = if F == MOVING { 0..m } else { m - 1..m };
         for cz in 0..m {
             for cy in rows.clone() {
                 for cx in 0..m {
-                    self.epoch_scan(self.cells.index([cx, cy, cz]));
+                    self.epoch_scan::<F>(self.cells.index([cx, cy, cz]));
                 }
             }
         }
     }
 
     /// The epoch scan of every sphere of one cell.
-    fn epoch_scan(&mut self, cell: u32) {
+    fn epoch_scan<const F: u8>(&mut self, cell: u32) {
         let mut p = self.cells.head(cell);
         while p != NONE {
             let mut e = self.ev[p as usize];
             let mut best = (e.coll_t, e.partner, e.partner_stamp);
-            self.scan_collisions(p, Scan::EpochColumn, &mut best);
+            self.scan_collisions::<F>(p, Scan::EpochColumn, &mut best);
             if best.0 < e.coll_t {
                 (e.coll_t, e.partner, e.partner_stamp) = best;
                 self.ev[p as usize] = e;
@@ -981,7 +1011,11 @@ impl Engine {
             self.cells.insert(i as u32, idx);
         }
         for i in 0..self.kin.len() {
-            self.ev[i] = self.predict_full(i as u32);
+            self.ev[i] = match self.variant() {
+                PLAIN => self.predict_full::<PLAIN>(i as u32),
+                LAB => self.predict_full::<LAB>(i as u32),
+                _ => self.predict_full::<MOVING>(i as u32),
+            };
         }
         self.queue
             .build(self.ev.iter().map(Predicted::key), self.now);
