@@ -49,6 +49,26 @@ pub fn pair_time_or_inf(r: V3, v: V3) -> f64 {
     }
 }
 
+/// [`pair_time_or_inf`] of two pairs at once (`r[axis][pair]`, `v[axis][pair]`) in one vector
+/// computation: the same operations in the same order, so bit for bit the same values. (The
+/// maxima are the processor's, which return their second operand for a NaN or two zeros:
+/// neither changes a time of a touching pair, whose `b < 0` makes the root's argument and
+/// the quotient finite.)
+#[inline(always)]
+pub fn pair_time_or_inf2(r: [[f64; 2]; 3], v: [[f64; 2]; 3]) -> [f64; 2] {
+    use wide::f64x2;
+    let zero = f64x2::splat(0.0);
+    let [rx, ry, rz] = r.map(f64x2::new);
+    let [vx, vy, vz] = v.map(f64x2::new);
+    let b = rx * vx + ry * vy + rz * vz;
+    let c = (rx * rx + ry * ry + rz * rz) - f64x2::splat(1.0);
+    let disc = b * b - (vx * vx + vy * vy + vz * vz) * c;
+    // −b + √Δ as √Δ − b: the same sum.
+    let tau = (c / (disc.fast_max(zero).sqrt() - b)).fast_max(zero);
+    let hit = b.simd_lt(zero) & (c.simd_le(zero) | disc.simd_gt(zero));
+    hit.bitselect(tau, f64x2::splat(f64::INFINITY)).to_array()
+}
+
 /// Time until a coordinate `x` moving at speed `v` leaves the interval `[lo, hi]`, and the
 /// direction (+1 up, −1 down) in which it leaves; `None` when `v = 0`. Rounding that puts `x`
 /// just outside gives time 0.
@@ -145,6 +165,42 @@ mod tests {
             pair_time_or_inf([10.0, 0.5, 0.0], [-1.0, 0.0, 0.0]),
             pair_time([10.0, 0.5, 0.0], [-1.0, 0.0, 0.0]).unwrap()
         );
+    }
+
+    #[test]
+    fn two_lane_pair_time_is_pair_time_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+        let mut pairs: Vec<(V3, V3)> = (0..200_000)
+            .map(|_| {
+                let s = [0.3, 1.0, 3.0][rng.gen_range(0..3)];
+                let r: V3 = std::array::from_fn(|_| rng.gen_range(-s..s));
+                let v: V3 = std::array::from_fn(|_| rng.gen_range(-2.0..2.0));
+                (r, v)
+            })
+            .collect();
+        // Edge cases: touching, overlapping, grazing, at rest, receding, zero separation.
+        pairs.extend([
+            ([1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+            ([0.5, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+            ([0.5, 0.0, 0.0], [1.0, 0.0, 0.0]),
+            ([2.0, 1.0, 0.0], [-1.0, 0.0, 0.0]),
+            ([2.0, 0.0, 0.0], [0.0, 0.0, 0.0]),
+            ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0]),
+            ([-0.0, 0.0, 0.0], [1.0, -0.0, 0.0]),
+        ]);
+        let mut hits = 0;
+        for w in pairs.windows(2) {
+            let ((r0, v0), (r1, v1)) = (w[0], w[1]);
+            let r = std::array::from_fn(|a| [r0[a], r1[a]]);
+            let v = std::array::from_fn(|a| [v0[a], v1[a]]);
+            let two = pair_time_or_inf2(r, v);
+            for (t, (r, v)) in two.iter().zip([(r0, v0), (r1, v1)]) {
+                assert_eq!(t.to_bits(), pair_time_or_inf(r, v).to_bits(), "{r:?} {v:?}");
+                hits += usize::from(t.is_finite());
+            }
+        }
+        assert!(hits > 10_000, "too few touching pairs to test: {hits}");
     }
 
     #[test]

@@ -27,7 +27,7 @@ use crate::init;
 use crate::observables::{Layout, ObservableSet};
 use crate::params::Scene;
 use crate::particles::Kin;
-use crate::predict::{exit_time_or_inf, pair_time_or_inf};
+use crate::predict::{exit_time_or_inf, pair_time_or_inf, pair_time_or_inf2};
 use crate::queue::EventQueue;
 use crate::snapshot::Snapshot;
 use crate::stats::Blocks;
@@ -530,9 +530,7 @@ impl Engine {
                 p = self.cells.next(p);
             }
         }
-        for &p in &heads[..n] {
-            self.try_pair::<false>(i, ri, vi, p, NO_SHIFT, -0.0, best);
-        }
+        self.try_listed::<false>(i, ri, vi, n, |k| (heads[k], NO_SHIFT, -0.0), best);
     }
 
     /// The walk of a cell at a periodic face: `K` cells of the padded grid around `base`, each
@@ -561,10 +559,17 @@ impl Engine {
                 p = self.cells.next(p);
             }
         }
-        for &(p, pc) in &heads[..n] {
-            let (_, shift) = self.cells.padded_target(pc as usize);
-            self.try_pair::<false>(i, ri, vi, p, shift, 0.0, best);
-        }
+        self.try_listed::<false>(
+            i,
+            ri,
+            vi,
+            n,
+            |k| {
+                let (p, pc) = heads[k];
+                (p, self.cells.padded_target(pc as usize).1, 0.0)
+            },
+            best,
+        );
     }
 
     /// The co-moving scan: the rows, planes and columns of [`Cells::comoving_plan`], with
@@ -626,10 +631,18 @@ impl Engine {
                 n_images += 1;
             }
         }
-        for &(p, img) in &heads[..n] {
-            let (shift, svx) = images[img as usize];
-            self.try_pair::<true>(i, ri, vi, p, shift, svx, best);
-        }
+        self.try_listed::<true>(
+            i,
+            ri,
+            vi,
+            n,
+            |k| {
+                let (p, img) = heads[k];
+                let (shift, svx) = images[img as usize];
+                (p, shift, svx)
+            },
+            best,
+        );
     }
 
     /// Earliest collision of sphere i (at `ri` now, velocity `vi`) with the spheres of one
@@ -651,6 +664,74 @@ impl Engine {
         while p != NONE {
             self.try_pair::<NEAREST_X>(i, ri, vi, p, shift, svx, best);
             p = self.cells.next(p);
+        }
+    }
+
+    /// [`Engine::try_pair`] for the `n` gathered spheres `get(0..n)` (sphere, image shift,
+    /// `v_x` shift), in that order, two at a time.
+    #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
+    #[inline(always)]
+    fn try_listed<const NEAREST_X: bool>(
+        &self,
+        i: u32,
+        ri: V3,
+        vi: V3,
+        n: usize,
+        get: impl Fn(usize) -> (u32, V3, f64),
+        best: &mut (f64, u32, u32),
+    ) {
+        let mut k = 0;
+        while k + 1 < n {
+            self.try_pair2::<NEAREST_X>(i, ri, vi, get(k), get(k + 1), best);
+            k += 2;
+        }
+        if k < n {
+            let (p, shift, svx) = get(k);
+            self.try_pair::<NEAREST_X>(i, ri, vi, p, shift, svx, best);
+        }
+    }
+
+    /// [`Engine::try_pair`] for two spheres `(sphere, shift, v_x shift)`, first `a` then `b`,
+    /// with their pair times computed together ([`pair_time_or_inf2`]).
+    #[inline(always)]
+    fn try_pair2<const NEAREST_X: bool>(
+        &self,
+        i: u32,
+        ri: V3,
+        vi: V3,
+        a: (u32, V3, f64),
+        b: (u32, V3, f64),
+        best: &mut (f64, u32, u32),
+    ) {
+        let now = self.now;
+        let (ka, kb) = (&self.kin[a.0 as usize], &self.kin[b.0 as usize]);
+        let (ra, rb) = (ka.pos_at(now), kb.pos_at(now));
+        let mut dr: [[f64; 2]; 3] =
+            std::array::from_fn(|x| [ra[x] + a.1[x] - ri[x], rb[x] + b.1[x] - ri[x]]);
+        if NEAREST_X {
+            let l = self.bnd.length();
+            for d in &mut dr[0] {
+                while *d > 0.5 * l {
+                    *d -= l;
+                }
+                while *d < -0.5 * l {
+                    *d += l;
+                }
+            }
+        }
+        let dv = [
+            [ka.v[0] + a.2 - vi[0], kb.v[0] + b.2 - vi[0]],
+            [ka.v[1] - vi[1], kb.v[1] - vi[1]],
+            [ka.v[2] - vi[2], kb.v[2] - vi[2]],
+        ];
+        let tau = pair_time_or_inf2(dr, dv);
+        // As in `try_pair`: a sphere never pairs with itself, and of equal times the first
+        // found stays.
+        for (t, (p, k)) in tau.into_iter().zip([(a.0, ka), (b.0, kb)]) {
+            let t = if p == i { f64::INFINITY } else { now + t };
+            if t < best.0 {
+                *best = (t, p, k.stamp);
+            }
         }
     }
 
