@@ -42,7 +42,7 @@ pub use crate::boundary::COMOVING_MIN_CELLS;
 /// count extra crossings from the mean flow, which grow with the box (and dominate while the
 /// gas heats up from its cold initial state); co-moving cells scan about 30% more cells per
 /// event (four-column windows in every neighbour row). Over a run of the reference scene from
-/// its initial state they break even between 31 cells per side (N = 8000, 19% slower) and 41
+/// its initial state they break even between 32 cells per side (N = 15 000, 5% slower) and 39
 /// (N = 27 000, 8% faster); see docs/performance.md.
 pub const COMOVING_FROM_CELLS: usize = 36;
 
