@@ -54,6 +54,12 @@ pub enum Offsets<'a> {
     Full(&'a [isize; 27]),
     /// The new cells after a move.
     Face(&'a [isize; 9]),
+    /// A whole neighbourhood but the row across a sheared face.
+    Full18(&'a [isize; 18]),
+    /// The new cells after a move along x or z, but the row across a sheared face.
+    Face6(&'a [isize; 6]),
+    /// No cell (a move towards a sheared face brings only the row across it).
+    Empty,
 }
 
 impl Offsets<'_> {
@@ -62,6 +68,9 @@ impl Offsets<'_> {
         match self {
             Offsets::Full(o) => &o[..],
             Offsets::Face(o) => &o[..],
+            Offsets::Full18(o) => &o[..],
+            Offsets::Face6(o) => &o[..],
+            Offsets::Empty => &[],
         }
     }
 }
@@ -76,6 +85,11 @@ pub struct Cells {
     /// The same offsets on the grid padded by one ghost layer, `(M+2)³`.
     padded_full: [isize; 27],
     padded_face: [[[isize; 9]; 2]; 3],
+    /// The padded offsets without the layer `dy = ±1` (index `[dy > 0]`): a row next to a
+    /// sheared face sees the row across it through the Lees–Edwards image instead.
+    padded_full_sheared: [[isize; 18]; 2],
+    /// The same for the faces of moves along x (`[0]`) and z (`[1]`), by `[dy > 0][dir > 0]`.
+    padded_face_sheared: [[[[isize; 6]; 2]; 2]; 2],
     /// Real cell of each padded cell, and the code of its periodic image shift.
     padded_cell: Vec<u32>,
     padded_code: Vec<u8>,
@@ -118,6 +132,37 @@ impl Cells {
         };
         let (full_offsets, face_offsets) = offsets(m as isize);
         let (padded_full, padded_face) = offsets(m as isize + 2);
+        // The same orders as `offsets`, without the layer dy = `skip`.
+        let sheared = |skip: isize| {
+            let pm = m as isize + 2;
+            let lin = |d: [isize; 3]| (d[2] * pm + d[1]) * pm + d[0];
+            let mut full = Vec::new();
+            let mut face = [[Vec::new(), Vec::new()], [Vec::new(), Vec::new()]];
+            for dz in -1..=1 {
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        if dy == skip {
+                            continue;
+                        }
+                        let d = [dx, dy, dz];
+                        full.push(lin(d));
+                        for (f, dim) in face.iter_mut().zip([0, 2]) {
+                            if d[dim] != 0 {
+                                f[usize::from(d[dim] > 0)].push(lin(d));
+                            }
+                        }
+                    }
+                }
+            }
+            let six = |v: &Vec<isize>| <[isize; 6]>::try_from(v.as_slice()).expect("6 offsets");
+            (
+                <[isize; 18]>::try_from(full).expect("18 offsets"),
+                face.map(|f| [six(&f[0]), six(&f[1])]),
+            )
+        };
+        let (bottom, top) = (sheared(-1), sheared(1));
+        let padded_full_sheared = [bottom.0, top.0];
+        let padded_face_sheared = [bottom.1, top.1];
         let pm = m + 2;
         let mut padded_cell = vec![0u32; pm * pm * pm];
         let mut padded_code = vec![0u8; pm * pm * pm];
@@ -146,6 +191,8 @@ impl Cells {
             face_offsets,
             padded_full,
             padded_face,
+            padded_full_sheared,
+            padded_face_sheared,
             padded_cell,
             padded_code,
             shifts,
@@ -324,6 +371,58 @@ impl Cells {
         let pm = self.m + 2;
         let base = ((c[2] + 1) * pm + c[1] + 1) * pm + c[0] + 1;
         Some((base, offsets))
+    }
+
+    /// For a cell of a row next to a sheared face (`m ≥ 2`), the padded-grid index of the cell,
+    /// the padded offsets of the cells of `scan` in the rows that are not across the face, and
+    /// which face the scan also looks across: `+1` for the top row (whose row above is the
+    /// bottom one, through the Lees–Edwards image), `−1` for the bottom row, `0` when the scan
+    /// does not reach across. `None` for other cells and scans.
+    #[inline(always)]
+    pub fn sheared_row_offsets(
+        &self,
+        c: [usize; 3],
+        scan: Scan,
+    ) -> Option<(usize, Offsets<'_>, i8)> {
+        let side: i8 = if c[1] + 1 == self.m {
+            1
+        } else if c[1] == 0 {
+            -1
+        } else {
+            return None;
+        };
+        if self.m < 2 {
+            return None;
+        }
+        let s = usize::from(side > 0);
+        let (offsets, le) = match scan {
+            Scan::Full => (Offsets::Full18(&self.padded_full_sheared[s]), side),
+            Scan::Face { dim: 1, dir } if dir == side => (Offsets::Empty, side),
+            Scan::Face { dim: 1, dir } => {
+                (Offsets::Face(&self.padded_face[1][usize::from(dir > 0)]), 0)
+            }
+            Scan::Face { dim, dir } => (
+                Offsets::Face6(&self.padded_face_sheared[s][dim / 2][usize::from(dir > 0)]),
+                side,
+            ),
+            Scan::EpochColumn | Scan::Column { .. } => return None,
+        };
+        let pm = self.m + 2;
+        let base = ((c[2] + 1) * pm + c[1] + 1) * pm + c[0] + 1;
+        Some((base, offsets, le))
+    }
+
+    /// The columns `(lo, hi)` (unwrapped) of the row across a sheared face that `scan` visits
+    /// from column `cx`, for the window shift `k` (`side` as in [`Cells::sheared_row_offsets`]).
+    #[inline(always)]
+    pub fn sheared_window(&self, cx: usize, k: usize, side: i8, scan: Scan) -> (isize, isize) {
+        window(cx as isize, k as isize, side as isize, scan)
+    }
+
+    /// `(c mod m, c div m)` for `−3m < c < 3m`, without a division.
+    #[inline(always)]
+    pub fn wrap(&self, c: isize) -> (isize, isize) {
+        wrap(c, self.m as isize)
     }
 
     /// The real cell and image shift of padded cell `p`.

@@ -492,11 +492,18 @@ impl Engine {
             match offsets {
                 Offsets::Face(o) => self.walk_interior(i, ri, ki.v, base, o, best),
                 Offsets::Full(o) => self.walk_interior(i, ri, ki.v, base, o, best),
+                _ => unreachable!("interior offsets are whole faces or neighbourhoods"),
             }
         } else if let Some((base, offsets)) = self.cells.padded_offsets(c, scan, F == LAB) {
-            match offsets {
-                Offsets::Face(o) => self.walk_padded(i, ri, ki.v, base, o, best),
-                Offsets::Full(o) => self.walk_padded(i, ri, ki.v, base, o, best),
+            self.walk_padded_any(i, ri, ki.v, base, offsets, best);
+        } else if let Some((base, offsets, le)) =
+            self.cells.sheared_row_offsets(c, scan).filter(|_| F == LAB)
+        {
+            // A row next to a sheared face: the rows on this side through the ghost layer,
+            // the row across through the Lees–Edwards image.
+            self.walk_padded_any(i, ri, ki.v, base, offsets, best);
+            if le != 0 {
+                self.walk_across(i, ri, ki.v, c, scan, le, best);
             }
         } else {
             self.cells
@@ -531,6 +538,84 @@ impl Engine {
             }
         }
         self.try_listed::<false>(i, ri, vi, n, |k| (heads[k], NO_SHIFT, -0.0), best);
+    }
+
+    /// [`Engine::walk_padded`] compiled for each length of offsets.
+    #[inline(always)]
+    fn walk_padded_any(
+        &self,
+        i: u32,
+        ri: V3,
+        vi: V3,
+        base: usize,
+        offsets: Offsets<'_>,
+        best: &mut (f64, u32, u32),
+    ) {
+        match offsets {
+            Offsets::Face(o) => self.walk_padded(i, ri, vi, base, o, best),
+            Offsets::Full(o) => self.walk_padded(i, ri, vi, base, o, best),
+            Offsets::Full18(o) => self.walk_padded(i, ri, vi, base, o, best),
+            Offsets::Face6(o) => self.walk_padded(i, ri, vi, base, o, best),
+            Offsets::Empty => {}
+        }
+    }
+
+    /// The walk of the row across a sheared face (`le = +1` from the top row, `−1` from the
+    /// bottom one) for cells fixed in the box: the columns of [`Cells::sheared_window`] in the
+    /// planes of `scan`, seen through the Lees–Edwards image (offset `δ`, velocity `γL`) and
+    /// their periodic images in x and z, as in `Cells::for_each_neighbour_general`.
+    #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
+    #[inline(always)]
+    fn walk_across(
+        &self,
+        i: u32,
+        ri: V3,
+        vi: V3,
+        c: [usize; 3],
+        scan: Scan,
+        le: i8,
+        best: &mut (f64, u32, u32),
+    ) {
+        let m = self.cells.m();
+        let l = self.bnd.length();
+        let (x_lo, x_hi) = self.cells.sheared_window(c[0], self.bnd.k(), le, scan);
+        let ny = if le > 0 { 0 } else { m - 1 };
+        let q = f64::from(le);
+        let (sx0, sy, svx) = (q * self.bnd.delta_eff(self.now), q * l, q * self.bnd.gl());
+        let (dz_lo, dz_hi) = match scan {
+            Scan::Face { dim: 2, dir } => (dir as isize, dir as isize),
+            _ => (-1, 1),
+        };
+        // At most 3 planes × 4 columns; each head with its image in x and z.
+        let mut heads = [(NONE, 0i8, 0i8); 12];
+        let mut n = 0;
+        for dz in dz_lo..=dz_hi {
+            let (nz, qz) = self.cells.wrap(c[2] as isize + dz);
+            let row = (nz as usize * m + ny) * m;
+            for xx in x_lo..=x_hi {
+                let (nx, qx) = self.cells.wrap(xx);
+                let h = self.cells.head((row + nx as usize) as u32);
+                heads[n] = (h, qx as i8, qz as i8);
+                n += usize::from(h != NONE);
+                let mut p = self.cells.next_of(h);
+                while p != NONE {
+                    let shift = [sx0 + qx as f64 * l, sy, qz as f64 * l];
+                    self.try_pair::<false>(i, ri, vi, p, shift, svx, best);
+                    p = self.cells.next(p);
+                }
+            }
+        }
+        self.try_listed::<false>(
+            i,
+            ri,
+            vi,
+            n,
+            |k| {
+                let (p, qx, qz) = heads[k];
+                (p, [sx0 + f64::from(qx) * l, sy, f64::from(qz) * l], svx)
+            },
+            best,
+        );
     }
 
     /// The walk of a cell at a periodic face: `K` cells of the padded grid around `base`, each
@@ -1164,5 +1249,76 @@ impl Engine {
             + self.ev.capacity() * size_of::<Predicted>()
             + self.queue.memory_bytes()
             + self.cells.memory_bytes()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    impl Engine {
+        /// The general walk alone (what the rows at the sheared faces took before their own
+        /// walks), for comparison.
+        fn scan_general(&self, i: u32, scan: Scan, best: &mut (f64, u32, u32)) {
+            let ki = self.kin[i as usize];
+            let ri = ki.pos_at(self.now);
+            let c = Cells::unpack(ki.cell);
+            self.cells.for_each_neighbour_general(
+                c,
+                scan,
+                &self.bnd,
+                self.now,
+                |cell, shift, svx| {
+                    self.scan_cell::<false>(i, ri, ki.v, cell, shift, svx, best);
+                },
+            );
+        }
+    }
+
+    /// The walks of the rows next to the sheared faces (ghost-layer offsets on one side, the
+    /// Lees–Edwards row across) find, for every sphere there and every scan, the same earliest
+    /// collision as the general walk, as the shear offset passes several cell widths.
+    #[test]
+    fn sheared_row_walks_find_what_the_general_walk_finds() {
+        let faces = [-1i8, 1]
+            .into_iter()
+            .flat_map(|dir| (0..3).map(move |dim| Scan::Face { dim, dir }));
+        let scans: Vec<Scan> = std::iter::once(Scan::Full).chain(faces).collect();
+        for (n, phi, cell_size) in [(400, 0.05, None), (300, 0.2, Some(1.0)), (60, 0.01, None)] {
+            let mut s = crate::params::Scene::new(n, phi, 0.9, 0.0, 0.1);
+            s.cell_size = cell_size;
+            s.collisions = 100.0;
+            s.discard = 10.0;
+            let mut e = Engine::new_with_frame(&s, CellFrame::Lab).unwrap();
+            assert_eq!(e.variant(), LAB);
+            let m = e.cells.m();
+            let (mut checked, mut found) = (0, 0);
+            let mut ks = std::collections::BTreeSet::new();
+            for _ in 0..6 {
+                let next = e.collisions() + n as u64;
+                e.advance_to(next).unwrap();
+                ks.insert(e.bnd.k());
+                for i in 0..n as u32 {
+                    let c = Cells::unpack(e.kin[i as usize].cell);
+                    if c[1] != 0 && c[1] + 1 != m {
+                        continue;
+                    }
+                    for &scan in &scans {
+                        let mut fast = (f64::INFINITY, NONE, 0);
+                        e.scan_collisions::<LAB>(i, scan, &mut fast);
+                        let mut general = (f64::INFINITY, NONE, 0);
+                        e.scan_general(i, scan, &mut general);
+                        assert_eq!(fast, general, "n {n} sphere {i} cell {c:?} {scan:?}");
+                        checked += 1;
+                        found += usize::from(fast.0.is_finite());
+                    }
+                }
+            }
+            assert!(
+                checked > 200 && found > 20,
+                "{checked} scans, {found} collisions"
+            );
+            assert!(ks.len() > 1, "the window shift never changed: {ks:?}");
+        }
     }
 }
