@@ -106,23 +106,24 @@ pub struct Cells {
 impl Cells {
     /// An empty grid of `m³` cells over a box of edge `l`, for `n` spheres.
     pub fn new(m: usize, l: f64, n: usize) -> Self {
-        let offsets = |side: isize| {
+        // The linear offsets, on a grid of `side` cells per side, of the neighbours `d` that
+        // `keep` keeps, in the order of the scans (dz, then dy, then dx): all of them, and by
+        // `[dim][d[dim] > 0]` those of the faces.
+        let stencil = |side: isize, keep: &dyn Fn([isize; 3]) -> bool| {
             let lin = |d: [isize; 3]| (d[2] * side + d[1]) * side + d[0];
-            let mut full = [0; 27];
-            let mut face = [[[0; 9]; 2]; 3];
-            let mut counts = [[0usize; 2]; 3];
-            let mut k = 0;
+            let mut full = Vec::new();
+            let mut face: [[Vec<isize>; 2]; 3] = Default::default();
             for dz in -1..=1 {
                 for dy in -1..=1 {
                     for dx in -1..=1 {
                         let d = [dx, dy, dz];
-                        full[k] = lin(d);
-                        k += 1;
+                        if !keep(d) {
+                            continue;
+                        }
+                        full.push(lin(d));
                         for dim in 0..3 {
                             if d[dim] != 0 {
-                                let s = usize::from(d[dim] > 0);
-                                face[dim][s][counts[dim][s]] = lin(d);
-                                counts[dim][s] += 1;
+                                face[dim][usize::from(d[dim] > 0)].push(lin(d));
                             }
                         }
                     }
@@ -130,34 +131,21 @@ impl Cells {
             }
             (full, face)
         };
+        fn fixed<const K: usize>(v: &[isize]) -> [isize; K] {
+            <[isize; K]>::try_from(v).expect("a stencil of known size")
+        }
+        let offsets = |side: isize| {
+            let (full, face) = stencil(side, &|_| true);
+            (fixed(&full), face.map(|f| [fixed(&f[0]), fixed(&f[1])]))
+        };
         let (full_offsets, face_offsets) = offsets(m as isize);
         let (padded_full, padded_face) = offsets(m as isize + 2);
-        // The same orders as `offsets`, without the layer dy = `skip`.
+        // Without the layer dy = `skip` (the row across a sheared face), faces in x and z.
         let sheared = |skip: isize| {
-            let pm = m as isize + 2;
-            let lin = |d: [isize; 3]| (d[2] * pm + d[1]) * pm + d[0];
-            let mut full = Vec::new();
-            let mut face = [[Vec::new(), Vec::new()], [Vec::new(), Vec::new()]];
-            for dz in -1..=1 {
-                for dy in -1..=1 {
-                    for dx in -1..=1 {
-                        if dy == skip {
-                            continue;
-                        }
-                        let d = [dx, dy, dz];
-                        full.push(lin(d));
-                        for (f, dim) in face.iter_mut().zip([0, 2]) {
-                            if d[dim] != 0 {
-                                f[usize::from(d[dim] > 0)].push(lin(d));
-                            }
-                        }
-                    }
-                }
-            }
-            let six = |v: &Vec<isize>| <[isize; 6]>::try_from(v.as_slice()).expect("6 offsets");
+            let (full, face) = stencil(m as isize + 2, &|d| d[1] != skip);
             (
-                <[isize; 18]>::try_from(full).expect("18 offsets"),
-                face.map(|f| [six(&f[0]), six(&f[1])]),
+                fixed(&full),
+                [0, 2].map(|dim| [fixed(&face[dim][0]), fixed(&face[dim][1])]),
             )
         };
         let (bottom, top) = (sheared(-1), sheared(1));

@@ -794,14 +794,8 @@ impl Engine {
         let mut dr: [[f64; 2]; 3] =
             std::array::from_fn(|x| [ra[x] + a.1[x] - ri[x], rb[x] + b.1[x] - ri[x]]);
         if NEAREST_X {
-            let l = self.bnd.length();
             for d in &mut dr[0] {
-                while *d > 0.5 * l {
-                    *d -= l;
-                }
-                while *d < -0.5 * l {
-                    *d += l;
-                }
+                *d = self.nearest_x(*d);
             }
         }
         let dv = [
@@ -847,19 +841,27 @@ impl Engine {
             rp[2] + shift[2] - ri[2],
         ];
         if NEAREST_X {
-            let l = self.bnd.length();
-            while dr[0] > 0.5 * l {
-                dr[0] -= l;
-            }
-            while dr[0] < -0.5 * l {
-                dr[0] += l;
-            }
+            dr[0] = self.nearest_x(dr[0]);
         }
         let dv = [kp.v[0] + svx - vi[0], kp.v[1] - vi[1], kp.v[2] - vi[2]];
         let t = now + pair_time_or_inf(dr, dv);
         if t < best.0 {
             *best = (t, p, kp.stamp);
         }
+    }
+
+    /// An x separation taken to its nearest periodic image (co-moving cells: the windows span
+    /// less than half the box, so it is unique).
+    #[inline(always)]
+    fn nearest_x(&self, mut d: f64) -> f64 {
+        let l = self.bnd.length();
+        while d > 0.5 * l {
+            d -= l;
+        }
+        while d < -0.5 * l {
+            d += l;
+        }
+        d
     }
 
     /// Next cell crossing of sphere i: time, axis, direction. Written so that the signs of
