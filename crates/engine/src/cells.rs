@@ -284,6 +284,13 @@ impl Cells {
         self.next[p as usize]
     }
 
+    /// The memory of sphere `p`'s links, asked for early.
+    #[inline(always)]
+    pub fn prefetch(&self, p: u32) {
+        crate::hint::prefetch(&self.next[p as usize]);
+        crate::hint::prefetch(&self.prev[p as usize]);
+    }
+
     /// Puts sphere `p` at the front of `cell`.
     pub fn insert(&mut self, p: u32, cell: u32) {
         let h = self.head[cell as usize];

@@ -25,6 +25,7 @@ pub mod cells;
 pub mod collision;
 pub mod counters;
 pub mod error;
+mod hint;
 pub mod init;
 pub mod observables;
 pub mod params;

@@ -47,7 +47,14 @@ pub struct EventQueue {
     moved: u32,
     /// Times the width was changed since the last build.
     resized: u32,
+    /// The look-ahead of [`EventQueue::ahead`]: a bucket after the current one, and a node
+    /// of its list (`NONE` before its first).
+    ahead_bucket: usize,
+    ahead_node: u32,
 }
+
+/// Buckets after the current one that [`EventQueue::ahead`] looks into.
+const AHEAD: usize = 2;
 
 /// Buckets advanced between checks of the bucket width.
 const WIDTH_CHECK: u32 = 4096;
@@ -95,6 +102,8 @@ impl EventQueue {
         self.fresh = true;
         self.advanced = 0;
         self.moved = 0;
+        self.ahead_bucket = 0;
+        self.ahead_node = NONE;
         self.next.clear();
         self.next.resize(n + nb + 2, NONE);
         self.prev.clear();
@@ -231,6 +240,8 @@ impl EventQueue {
             }
             self.t0 = t_min;
             self.cur = 0;
+            self.ahead_bucket = 0;
+            self.ahead_node = NONE;
             let mut p = self.next[over];
             self.next[over] = NONE;
             while p != NONE {
@@ -246,6 +257,51 @@ impl EventQueue {
             self.check_width(self.moved as f64 / self.advanced.max(1) as f64);
         }
         true
+    }
+
+    /// A sphere whose event comes a few events after the earliest, or `NONE`: a look-ahead
+    /// that walks the lists of the next [`AHEAD`] buckets one node per call, so that the
+    /// event loop can ask for the memory of its coming events early (at large N every event
+    /// otherwise waits for several misses in a row: the calendar's lists, then the sphere).
+    /// The look-ahead moves nothing; a node it holds may move meanwhile, which only makes it a
+    /// worse guess (its links always lead to spheres or to `NONE`).
+    #[inline(always)]
+    pub fn ahead(&mut self) -> u32 {
+        let first = self.cur + 1;
+        let last = (self.cur + AHEAD).min(self.nb.saturating_sub(1));
+        if self.ahead_bucket < first || self.ahead_bucket > last {
+            self.ahead_bucket = first;
+            self.ahead_node = NONE;
+        }
+        // Past the end of a list, on to the next bucket's, and from the last back to the
+        // first: at most every bucket of the look-ahead once.
+        for _ in first..=last {
+            let node = if self.ahead_node == NONE {
+                self.next[self.header(self.ahead_bucket)]
+            } else {
+                self.next[self.ahead_node as usize]
+            };
+            if node != NONE {
+                self.ahead_node = node;
+                return node;
+            }
+            self.ahead_node = NONE;
+            self.ahead_bucket = if self.ahead_bucket < last {
+                self.ahead_bucket + 1
+            } else {
+                first
+            };
+        }
+        NONE
+    }
+
+    /// The memory of sphere `i`'s key and links, asked for early ([`EventQueue::ahead`]).
+    #[inline(always)]
+    pub fn prefetch(&self, i: u32) {
+        let i = i as usize;
+        crate::hint::prefetch(&self.key[i]);
+        crate::hint::prefetch(&self.next[i]);
+        crate::hint::prefetch(&self.prev[i]);
     }
 
     /// Sets the key of sphere `i`.
@@ -466,6 +522,43 @@ mod tests {
         assert!(
             cal.resized() > 0,
             "the width never followed the faster events"
+        );
+    }
+
+    /// The look-ahead names spheres whose events come within the next few pops (the point
+    /// of asking for their memory early), and asking it changes no pop.
+    #[test]
+    fn look_ahead_names_coming_events_and_changes_nothing() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
+        let n = 5000;
+        let keys: Vec<f64> = (0..n).map(|_| rng.gen_range(0.0..100.0)).collect();
+        let mut cal = EventQueue::default();
+        let mut reference = ReferenceQueue::default();
+        cal.build(keys.iter().copied(), 0.0);
+        reference.build(keys.iter().copied());
+        let steps = 100_000;
+        let mut popped = Vec::with_capacity(steps);
+        let mut named = Vec::with_capacity(steps);
+        for step in 0..steps {
+            let r = reference.peek();
+            assert_eq!(cal.peek(), r, "step {step}");
+            let a = cal.ahead();
+            assert!(a == NONE || (a as usize) < n, "step {step}: {a}");
+            named.push(a);
+            popped.push(r.1);
+            // A sphere's next event about one mean interval later (a steady event rate).
+            let nt = r.0 + rng.gen_range(0.0..200.0);
+            cal.update(r.1, nt);
+            reference.update(r.1, nt);
+        }
+        let window = 8;
+        let soon = (0..steps - window)
+            .filter(|&s| popped[s + 1..=s + window].contains(&named[s]))
+            .count();
+        let fraction = soon as f64 / (steps - window) as f64;
+        assert!(
+            fraction > 0.6,
+            "only {fraction:.3} of the names pop within {window} events"
         );
     }
 

@@ -58,6 +58,10 @@ pub enum CellFrame {
     Comoving,
 }
 
+/// Spheres from which the event loop asks for the memory of its coming events ahead: below,
+/// the engine's state fits in the caches and the look-ahead only costs instructions.
+pub const LOOK_AHEAD_FROM: usize = 2000;
+
 /// The image shift of a plain neighbour: `x + (−0) = x` for every `x` (while `x + 0` turns
 /// `−0` into `+0`), so the compiler drops the additions.
 const NO_SHIFT: V3 = [-0.0; 3];
@@ -150,6 +154,9 @@ pub struct Engine {
     pub(crate) rng: Xoshiro256PlusPlus,
     next_epoch: f64,
     same_time: u64,
+    /// Whether the event loop asks for the memory of coming events ahead
+    /// ([`LOOK_AHEAD_FROM`]).
+    look_ahead: bool,
 }
 
 /// Mean free path of the Enskog gas, `ℓ = 1/(√2 π n d² g(d))`, with the Carnahan–Starling
@@ -273,6 +280,7 @@ impl Engine {
             rng,
             next_epoch: f64::INFINITY,
             same_time: 0,
+            look_ahead: n >= LOOK_AHEAD_FROM,
             scene,
         }
     }
@@ -320,10 +328,13 @@ impl Engine {
     /// Like [`Engine::advance`], but also stops once `limit` collisions are done. Stopping
     /// there changes nothing in the state: the run goes on exactly as if it had not stopped.
     pub fn advance_to(&mut self, limit: u64) -> Result<Status, EngineError> {
-        match self.variant() {
-            PLAIN => self.advance_in::<PLAIN>(limit),
-            LAB => self.advance_in::<LAB>(limit),
-            _ => self.advance_in::<MOVING>(limit),
+        match (self.variant(), self.look_ahead) {
+            (PLAIN, false) => self.advance_in::<PLAIN, false>(limit),
+            (PLAIN, true) => self.advance_in::<PLAIN, true>(limit),
+            (LAB, false) => self.advance_in::<LAB, false>(limit),
+            (LAB, true) => self.advance_in::<LAB, true>(limit),
+            (_, false) => self.advance_in::<MOVING, false>(limit),
+            (_, true) => self.advance_in::<MOVING, true>(limit),
         }
     }
 
@@ -339,7 +350,10 @@ impl Engine {
     }
 
     /// [`Engine::advance_to`] compiled for variant `F` of the event loop.
-    fn advance_in<const F: u8>(&mut self, limit: u64) -> Result<Status, EngineError> {
+    fn advance_in<const F: u8, const LOOK_AHEAD: bool>(
+        &mut self,
+        limit: u64,
+    ) -> Result<Status, EngineError> {
         debug_assert_eq!(F, self.variant());
         if self.finished() {
             return Ok(Status::Finished);
@@ -350,6 +364,12 @@ impl Engine {
         let same_time_limit = 1_000_000 + 100 * self.scene.n as u64;
         loop {
             let (tp, i) = self.queue.peek();
+            if LOOK_AHEAD {
+                let a = self.queue.ahead();
+                if a != NONE {
+                    self.prefetch_sphere(a);
+                }
+            }
             let tg = self.next_sample.min(self.next_epoch);
             if tg <= tp {
                 if self.next_sample <= self.next_epoch {
@@ -409,6 +429,17 @@ impl Engine {
                 self.cross::<F>(i, e.cross_dim as usize, e.cross_dir);
             }
         }
+    }
+
+    /// Asks for the memory a coming event of sphere `a` will touch first (its records, its
+    /// calendar node and its cell links), so that the misses of the coming events overlap
+    /// with the work of this one.
+    #[inline(always)]
+    fn prefetch_sphere(&self, a: u32) {
+        crate::hint::prefetch(&self.kin[a as usize]);
+        crate::hint::prefetch(&self.ev[a as usize]);
+        self.queue.prefetch(a);
+        self.cells.prefetch(a);
     }
 
     /// Runs to the end of the run.
