@@ -291,6 +291,40 @@ impl Cells {
         crate::hint::prefetch(&self.prev[p as usize]);
     }
 
+    /// The first sphere of each of the 27 cells around `c` (9 runs of 3; at a face the runs
+    /// are clamped into the grid), `NONE` for an empty cell: for asking early for their memory.
+    #[inline(always)]
+    pub fn heads_around(&self, c: [usize; 3], mut f: impl FnMut(u32)) {
+        let m = self.m as isize;
+        let base = self.index(c) as isize;
+        let last = self.head.len() as isize - 3;
+        for dz in [-m * m, 0, m * m] {
+            for dy in [-m, 0, m] {
+                let k = (base + dz + dy - 1).clamp(0, last) as usize;
+                for &h in &self.head[k..k + 3] {
+                    f(h);
+                }
+            }
+        }
+    }
+
+    /// The first sphere of each of the 9 cells that a crossing out of `c` along `dim` in
+    /// direction `dir` brings into view (the layer beyond the next cell; at a face clamped
+    /// into the grid), `NONE` for an empty cell: for asking early for their memory.
+    #[inline(always)]
+    pub fn heads_beyond(&self, c: [usize; 3], dim: usize, dir: i8, mut f: impl FnMut(u32)) {
+        let m = self.m as isize;
+        let stride = [1, m, m * m];
+        let (a, b) = ((dim + 1) % 3, (dim + 2) % 3);
+        let layer = self.index(c) as isize + 2 * isize::from(dir) * stride[dim];
+        let last = self.head.len() as isize - 1;
+        for da in [-stride[a], 0, stride[a]] {
+            for db in [-stride[b], 0, stride[b]] {
+                f(self.head[(layer + da + db).clamp(0, last) as usize]);
+            }
+        }
+    }
+
     /// Puts sphere `p` at the front of `cell`.
     pub fn insert(&mut self, p: u32, cell: u32) {
         let h = self.head[cell as usize];

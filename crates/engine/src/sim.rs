@@ -58,9 +58,14 @@ pub enum CellFrame {
     Comoving,
 }
 
-/// Spheres from which the event loop asks for the memory of its coming events ahead: below,
-/// the engine's state fits in the caches and the look-ahead only costs instructions.
+/// Spheres from which the event loop asks ahead for the records of the spheres of its coming
+/// events ([`Engine::look_ahead`]); below, it measured no faster.
 pub const LOOK_AHEAD_FROM: usize = 2000;
+
+/// Spheres from which the look-ahead also asks for the spheres those events will scan; below,
+/// the state mostly fits in the caches and the extra work measured slower
+/// (docs/performance.md).
+pub const LOOK_DEEP_FROM: usize = 32_000;
 
 /// The image shift of a plain neighbour: `x + (−0) = x` for every `x` (while `x + 0` turns
 /// `−0` into `+0`), so the compiler drops the additions.
@@ -154,9 +159,11 @@ pub struct Engine {
     pub(crate) rng: Xoshiro256PlusPlus,
     next_epoch: f64,
     same_time: u64,
-    /// Whether the event loop asks for the memory of coming events ahead
-    /// ([`LOOK_AHEAD_FROM`]).
-    look_ahead: bool,
+    /// How far the event loop asks ahead for the memory of coming events: 0 not at all, 1
+    /// their spheres' records, 2 also the spheres they will scan ([`Engine::look_ahead`]).
+    look: u8,
+    /// The sphere named by the look-ahead at the previous event.
+    ahead_last: u32,
 }
 
 /// Mean free path of the Enskog gas, `ℓ = 1/(√2 π n d² g(d))`, with the Carnahan–Starling
@@ -280,7 +287,8 @@ impl Engine {
             rng,
             next_epoch: f64::INFINITY,
             same_time: 0,
-            look_ahead: n >= LOOK_AHEAD_FROM,
+            look: u8::from(n >= LOOK_AHEAD_FROM) + u8::from(n >= LOOK_DEEP_FROM),
+            ahead_last: NONE,
             scene,
         }
     }
@@ -328,13 +336,16 @@ impl Engine {
     /// Like [`Engine::advance`], but also stops once `limit` collisions are done. Stopping
     /// there changes nothing in the state: the run goes on exactly as if it had not stopped.
     pub fn advance_to(&mut self, limit: u64) -> Result<Status, EngineError> {
-        match (self.variant(), self.look_ahead) {
-            (PLAIN, false) => self.advance_in::<PLAIN, false>(limit),
-            (PLAIN, true) => self.advance_in::<PLAIN, true>(limit),
-            (LAB, false) => self.advance_in::<LAB, false>(limit),
-            (LAB, true) => self.advance_in::<LAB, true>(limit),
-            (_, false) => self.advance_in::<MOVING, false>(limit),
-            (_, true) => self.advance_in::<MOVING, true>(limit),
+        match (self.variant(), self.look) {
+            (PLAIN, 0) => self.advance_in::<PLAIN, 0>(limit),
+            (PLAIN, 1) => self.advance_in::<PLAIN, 1>(limit),
+            (PLAIN, _) => self.advance_in::<PLAIN, 2>(limit),
+            (LAB, 0) => self.advance_in::<LAB, 0>(limit),
+            (LAB, 1) => self.advance_in::<LAB, 1>(limit),
+            (LAB, _) => self.advance_in::<LAB, 2>(limit),
+            (_, 0) => self.advance_in::<MOVING, 0>(limit),
+            (_, 1) => self.advance_in::<MOVING, 1>(limit),
+            (_, _) => self.advance_in::<MOVING, 2>(limit),
         }
     }
 
@@ -350,7 +361,7 @@ impl Engine {
     }
 
     /// [`Engine::advance_to`] compiled for variant `F` of the event loop.
-    fn advance_in<const F: u8, const LOOK_AHEAD: bool>(
+    fn advance_in<const F: u8, const LOOK: u8>(
         &mut self,
         limit: u64,
     ) -> Result<Status, EngineError> {
@@ -364,11 +375,8 @@ impl Engine {
         let same_time_limit = 1_000_000 + 100 * self.scene.n as u64;
         loop {
             let (tp, i) = self.queue.peek();
-            if LOOK_AHEAD {
-                let a = self.queue.ahead();
-                if a != NONE {
-                    self.prefetch_sphere(a);
-                }
+            if LOOK > 0 {
+                self.look_ahead::<LOOK>();
             }
             let tg = self.next_sample.min(self.next_epoch);
             if tg <= tp {
@@ -427,6 +435,38 @@ impl Engine {
                 }
             } else {
                 self.cross::<F>(i, e.cross_dim as usize, e.cross_dir);
+            }
+        }
+    }
+
+    /// Asks for the memory of coming events, so that their cache misses overlap with the work
+    /// of this one (at large N an event otherwise waits for several misses in a row: the
+    /// calendar's lists, the sphere's records, the cells' heads, the spheres scanned). The
+    /// calendar names a sphere whose event comes within the next few
+    /// ([`EventQueue::ahead`]); its records are asked for now, and at the next event (`DEEP`,
+    /// once they are in) the spheres its event will scan: the 27 cells around it for a
+    /// collision, the 9 a crossing brings into view. Only hints: nothing here changes a
+    /// result.
+    #[inline(always)]
+    fn look_ahead<const LOOK: u8>(&mut self) {
+        let a = self.queue.ahead();
+        if a != NONE {
+            self.prefetch_sphere(a);
+        }
+        if LOOK < 2 {
+            return;
+        }
+        let b = std::mem::replace(&mut self.ahead_last, a);
+        if b != NONE {
+            let last = self.kin.len() - 1;
+            let fetch = |h: u32| crate::hint::prefetch(&self.kin[(h as usize).min(last)]);
+            let c = Cells::unpack(self.kin[b as usize].cell);
+            let e = &self.ev[b as usize];
+            if e.coll_t <= e.cross_t {
+                self.cells.heads_around(c, fetch);
+            } else {
+                self.cells
+                    .heads_beyond(c, e.cross_dim as usize, e.cross_dir, fetch);
             }
         }
     }
