@@ -1348,6 +1348,45 @@ mod tests {
         }
     }
 
+    /// The look-ahead only hints: each of its depths, on each variant of the loop, runs the
+    /// same trajectory bit for bit (positions, velocities, clocks, counters).
+    #[test]
+    fn look_ahead_changes_no_result() {
+        for (phi, shear, frame) in [
+            (0.01, 0.0, CellFrame::Lab),
+            (0.3, 0.0, CellFrame::Lab),
+            (0.01, 1.0, CellFrame::Lab),
+            (0.01, 1.0, CellFrame::Comoving),
+        ] {
+            let n = 3000;
+            let mut s = crate::params::Scene::new(n, phi, 0.9, 0.0, 0.1);
+            s.shear = shear;
+            s.collisions = 100.0;
+            s.discard = 10.0;
+            let runs: Vec<_> = (0..3u8)
+                .map(|look| {
+                    let mut e = Engine::new_with_frame(&s, frame).unwrap();
+                    e.look = look;
+                    e.advance_to(4 * n as u64).unwrap();
+                    let bits: Vec<u64> = e
+                        .kin
+                        .iter()
+                        .flat_map(|k| k.r.into_iter().chain(k.v).chain([k.t]))
+                        .map(f64::to_bits)
+                        .collect();
+                    (bits, e.counters.events, e.counters.stale, e.variant())
+                })
+                .collect();
+            assert!(runs[0].1 > 4 * n as u64, "phi {phi}: too few events");
+            for (look, run) in runs.iter().enumerate().skip(1) {
+                assert!(
+                    run == &runs[0],
+                    "phi {phi} shear {shear} {frame:?}: depth {look}"
+                );
+            }
+        }
+    }
+
     /// The walks of the rows next to the sheared faces (ghost-layer offsets on one side, the
     /// Lees–Edwards row across) find, for every sphere there and every scan, the same earliest
     /// collision as the general walk, as the shear offset passes several cell widths.
