@@ -501,17 +501,29 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
-    /// Events that become a thousand times more frequent than at the build (a gas heating up
-    /// under shear): the calendar adapts its width and keeps the exact order.
-    #[test]
-    fn calendar_follows_a_changing_event_rate() {
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(9);
-        let n = 1000;
-        let keys: Vec<f64> = (0..n).map(|_| rng.gen_range(0.0..1000.0)).collect();
+    type Rng64 = rand_xoshiro::Xoshiro256PlusPlus;
+
+    /// A calendar and the reference queue built from the same `n` keys, uniform over
+    /// `[0, horizon)`, and the random source that drew them.
+    fn calendar_and_reference(
+        seed: u64,
+        n: usize,
+        horizon: f64,
+    ) -> (EventQueue, ReferenceQueue, Rng64) {
+        let mut rng = Rng64::seed_from_u64(seed);
+        let keys: Vec<f64> = (0..n).map(|_| rng.gen_range(0.0..horizon)).collect();
         let mut cal = EventQueue::default();
         let mut reference = ReferenceQueue::default();
         cal.build(keys.iter().copied(), 0.0);
         reference.build(keys.iter().copied());
+        (cal, reference, rng)
+    }
+
+    /// Events that become a thousand times more frequent than at the build (a gas heating up
+    /// under shear): the calendar adapts its width and keeps the exact order.
+    #[test]
+    fn calendar_follows_a_changing_event_rate() {
+        let (mut cal, mut reference, mut rng) = calendar_and_reference(9, 1000, 1000.0);
         for step in 0..200_000 {
             let r = reference.peek();
             assert_eq!(cal.peek(), r, "step {step}");
@@ -529,13 +541,8 @@ mod tests {
     /// of asking for their memory early), and asking it changes no pop.
     #[test]
     fn look_ahead_names_coming_events_and_changes_nothing() {
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(11);
         let n = 5000;
-        let keys: Vec<f64> = (0..n).map(|_| rng.gen_range(0.0..100.0)).collect();
-        let mut cal = EventQueue::default();
-        let mut reference = ReferenceQueue::default();
-        cal.build(keys.iter().copied(), 0.0);
-        reference.build(keys.iter().copied());
+        let (mut cal, mut reference, mut rng) = calendar_and_reference(11, n, 100.0);
         let steps = 100_000;
         let mut popped = Vec::with_capacity(steps);
         let mut named = Vec::with_capacity(steps);
