@@ -297,11 +297,12 @@ impl Cells {
     pub fn heads_around(&self, c: [usize; 3], mut f: impl FnMut(u32)) {
         let m = self.m as isize;
         let base = self.index(c) as isize;
-        let last = self.head.len() as isize - 3;
+        let len = self.head.len();
+        let last = (len as isize - 3).max(0);
         for dz in [-m * m, 0, m * m] {
             for dy in [-m, 0, m] {
                 let k = (base + dz + dy - 1).clamp(0, last) as usize;
-                for &h in &self.head[k..k + 3] {
+                for &h in &self.head[k..(k + 3).min(len)] {
                     f(h);
                 }
             }
@@ -660,6 +661,67 @@ fn wrap(mut c: isize, m: isize) -> (isize, isize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The look-ahead's hints name the cells the scans will visit: away from the faces,
+    /// `heads_around` gives the heads of a full scan's 27 cells, and `heads_beyond` those of
+    /// the face scan that follows the crossing; on grids of 1 and 2 cells per side they stay
+    /// in bounds.
+    #[test]
+    fn look_ahead_hints_name_the_scanned_cells() {
+        let (m, l) = (8, 24.0);
+        let n = m * m * m;
+        let mut cells = Cells::new(m, l, n);
+        // One sphere per cell, numbered as its cell: a head names its cell.
+        for k in 0..n as u32 {
+            cells.insert(k, k);
+        }
+        let bnd = Boundary::new(l, 0.0, m);
+        let sorted = |mut v: Vec<u32>| {
+            v.sort_unstable();
+            v
+        };
+        let heads_of = |c: [usize; 3], scan: Scan| {
+            sorted(
+                visited(&cells, c, scan, &bnd)
+                    .into_iter()
+                    .map(|(cell, _)| cells.head(cell))
+                    .collect(),
+            )
+        };
+        for c in [[3, 3, 3], [2, 5, 4], [5, 2, 2]] {
+            let mut around = Vec::new();
+            cells.heads_around(c, |h| around.push(h));
+            assert_eq!(sorted(around), heads_of(c, Scan::Full), "{c:?}");
+            for dim in 0..3 {
+                for dir in [-1i8, 1] {
+                    let mut next = c;
+                    next[dim] = (next[dim] as isize + isize::from(dir)) as usize;
+                    let mut beyond = Vec::new();
+                    cells.heads_beyond(c, dim, dir, |h| beyond.push(h));
+                    assert_eq!(
+                        sorted(beyond),
+                        heads_of(next, Scan::Face { dim, dir }),
+                        "{c:?} {dim} {dir}"
+                    );
+                }
+            }
+        }
+        for m in [1, 2] {
+            let cells = Cells::new(m, 3.0 * m as f64, 4);
+            for c in [[0, 0, 0], [m - 1, m - 1, m - 1]] {
+                let mut around = 0;
+                cells.heads_around(c, |_| around += 1);
+                assert_eq!(around, 9 * (m * m * m).min(3), "m {m}");
+                for dim in 0..3 {
+                    for dir in [-1i8, 1] {
+                        let mut beyond = 0;
+                        cells.heads_beyond(c, dim, dir, |_| beyond += 1);
+                        assert_eq!(beyond, 9, "m {m}");
+                    }
+                }
+            }
+        }
+    }
 
     /// The (cell, rounded shift) pairs a scan visits, through the fast paths or the general one.
     fn scanned(

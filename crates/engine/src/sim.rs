@@ -443,7 +443,7 @@ impl Engine {
     /// of this one (at large N an event otherwise waits for several misses in a row: the
     /// calendar's lists, the sphere's records, the cells' heads, the spheres scanned). The
     /// calendar names a sphere whose event comes within the next few
-    /// ([`EventQueue::ahead`]); its records are asked for now, and at the next event (`DEEP`,
+    /// ([`EventQueue::ahead`]); its records are asked for now, and at the next event (depth 2,
     /// once they are in) the spheres its event will scan: the 27 cells around it for a
     /// collision, the 9 a crossing brings into view. Only hints: nothing here changes a
     /// result.
