@@ -192,9 +192,14 @@ pub struct BenchArgs {
     /// Collisions per particle run before timing starts.
     #[arg(long, default_value_t = 50.0)]
     pub warmup: f64,
-    /// Collisions per particle timed.
-    #[arg(long, default_value_t = 50.0)]
+    /// Collisions per particle timed in each round.
+    #[arg(long, default_value_t = 20.0)]
     pub measure: f64,
+    /// Timed rounds of every scene and N, taken in turn (one round of each, then the next):
+    /// the figures are their medians, so a noisy spell of the machine spoils one round, not the
+    /// figure.
+    #[arg(long, default_value_t = 5)]
+    pub rounds: usize,
     /// Seed of the initial states.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,

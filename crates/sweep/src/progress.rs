@@ -1,5 +1,6 @@
 //! What `sweep run` shows: indicatif bars (one per worker, one overall) when both stdout and
-//! stderr are terminals, plain log lines otherwise. The only module that knows indicatif.
+//! stderr are terminals, plain log lines otherwise; and the one bar of `sweep bench`
+//! ([`Steps`]). The only module that knows indicatif.
 //!
 //! Lines come in three kinds: [`Progress::line`] (shown in both modes: a job starts, ends,
 //! fails), [`Progress::detail`] (plain mode only: checkpoints, which the bars show anyway)
@@ -19,6 +20,8 @@ const IDLE_TEMPLATE: &str = "{prefix:>4.bold} {wide_msg:.dim}";
 const OVERALL_TEMPLATE: &str =
     "{prefix:>4.bold} {wide_msg} [{bar:24.green/white}] {percent:>3}% {rate:>14} eta {eta:>4}";
 const BAR_CHARS: &str = "=> ";
+/// The bar of [`Steps`]: what is running, bar over the steps, steps done/total, ETA.
+const STEPS_TEMPLATE: &str = "{wide_msg} [{bar:24.cyan/blue}] {pos:>3}/{len:<3} eta {eta:>4}";
 
 /// The bars, or nothing but lines.
 pub struct Progress {
@@ -143,6 +146,41 @@ impl Progress {
     }
 }
 
+/// A count of steps on one bar (`sweep bench`: warm-ups and timed windows), on stderr when it
+/// is a terminal, else nothing.
+pub struct Steps(ProgressBar);
+
+impl Steps {
+    /// A bar for `total` steps.
+    pub fn new(total: u64) -> Steps {
+        if !std::io::stderr().is_terminal() {
+            return Steps(ProgressBar::hidden());
+        }
+        let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr_with_hz(4));
+        bar.set_style(
+            ProgressStyle::with_template(STEPS_TEMPLATE)
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars(BAR_CHARS),
+        );
+        Steps(bar)
+    }
+
+    /// The next step is `what`.
+    pub fn start(&self, what: String) {
+        self.0.set_message(what);
+    }
+
+    /// A step is done.
+    pub fn done(&self) {
+        self.0.inc(1);
+    }
+
+    /// Removes the bar.
+    pub fn finish(&self) {
+        self.0.finish_and_clear();
+    }
+}
+
 /// A line on stdout; a closed pipe (`sweep run | head`) must not stop the run.
 fn plain(text: &str) {
     use std::io::Write;
@@ -180,7 +218,12 @@ mod tests {
 
     #[test]
     fn templates_parse() {
-        for t in [WORKER_TEMPLATE, IDLE_TEMPLATE, OVERALL_TEMPLATE] {
+        for t in [
+            WORKER_TEMPLATE,
+            IDLE_TEMPLATE,
+            OVERALL_TEMPLATE,
+            STEPS_TEMPLATE,
+        ] {
             assert!(ProgressStyle::with_template(t).is_ok(), "{t}");
         }
     }
