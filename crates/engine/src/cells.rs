@@ -326,6 +326,52 @@ impl Cells {
         }
     }
 
+    /// The first sphere of each cell that a co-moving scan `scan` from `c` visits (the cells
+    /// of [`Cells::comoving_plan`]), `NONE` for an empty cell: for asking early for their
+    /// memory.
+    #[inline(always)]
+    pub fn heads_comoving(&self, c: [usize; 3], scan: Scan, k: usize, mut f: impl FnMut(u32)) {
+        let m = self.m;
+        let plan = self.comoving_plan(c, scan, k);
+        let near = |x: usize, d: i8| match d {
+            -1 if x == 0 => m - 1,
+            -1 => x - 1,
+            1 if x + 1 == m => 0,
+            1 => x + 1,
+            _ => x,
+        };
+        for span in &plan.rows[..plan.n_rows] {
+            let ny = near(c[1], span.dy);
+            for dz in plan.dz.0..=plan.dz.1 {
+                let row = (near(c[2], dz) * m + ny) * m;
+                let mut x = (span.x0 as usize).min(m - 1);
+                for _ in 0..span.nx {
+                    f(self.head[row + x]);
+                    x += 1;
+                    if x == m {
+                        x = 0;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The cell a co-moving crossing out of `c` along `dim` in direction `dir` enters, for
+    /// the look-ahead: along y the column is a guess (one of the two the move can give, see
+    /// `Engine::cross_comoving`), which the hints tolerate.
+    #[inline(always)]
+    pub fn comoving_next(&self, c: [usize; 3], dim: usize, dir: i8, k: usize) -> [usize; 3] {
+        let m = self.m as isize;
+        let mut n = c;
+        n[dim] = wrap(c[dim] as isize + isize::from(dir), m).0 as usize;
+        if dim == 1 {
+            let k = k as isize;
+            let shift = if dir > 0 { -k - 1 } else { k };
+            n[0] = wrap(c[0] as isize + shift, m).0 as usize;
+        }
+        n
+    }
+
     /// Puts sphere `p` at the front of `cell`.
     pub fn insert(&mut self, p: u32, cell: u32) {
         let h = self.head[cell as usize];
@@ -719,6 +765,74 @@ mod tests {
                         assert_eq!(beyond, 9, "m {m}");
                     }
                 }
+            }
+        }
+    }
+
+    /// The co-moving hints name the cells of the windows: rows slid by `k` columns against
+    /// each other, row `y + 1` seen through columns `x − k − 2 … x − k + 1` and row `y − 1`
+    /// through `x + k − 1 … x + k + 2`; a face scan visits the column, plane or row it brings
+    /// into view. And the guessed column after a crossing in y is one of the two the move
+    /// can give.
+    #[test]
+    fn comoving_hints_name_the_cells_of_the_windows() {
+        let m = 9;
+        let n = m * m * m;
+        let mut cells = Cells::new(m, 27.0, n);
+        for q in 0..n as u32 {
+            cells.insert(q, q);
+        }
+        let md = |x: isize| x.rem_euclid(m as isize) as usize;
+        let cell = |x: isize, y: isize, z: isize| ((md(z) * m + md(y)) * m + md(x)) as u32;
+        for k in [0, 1, 4, 8] {
+            for c in [[0, 0, 0], [4, 4, 4], [8, 3, 7], [2, 8, 1]] {
+                let [x, y, z] = c.map(|v| v as isize);
+                let k = k as isize;
+                // Columns of the window in row offset dy, and the planes and rows scanned.
+                let columns = |dy: isize| match dy {
+                    0 => (x - 1, x + 1),
+                    1 => (x - k - 2, x - k + 1),
+                    _ => (x + k - 1, x + k + 2),
+                };
+                let expect = |scan: Scan| {
+                    let mut v = Vec::new();
+                    for dy in -1..=1isize {
+                        for dz in -1..=1isize {
+                            let (lo, hi) = columns(dy);
+                            let (lo, hi) = match scan {
+                                Scan::Face { dim: 0, dir: 1 } => (hi, hi),
+                                Scan::Face { dim: 0, .. } => (lo, lo),
+                                Scan::Face { dim: 1, dir } if dy != isize::from(dir) => continue,
+                                Scan::Face { dim: 2, dir } if dz != isize::from(dir) => continue,
+                                _ => (lo, hi),
+                            };
+                            for cx in lo..=hi {
+                                v.push(cell(cx, y + dy, z + dz));
+                            }
+                        }
+                    }
+                    v.sort_unstable();
+                    v
+                };
+                let mut scans = vec![Scan::Full];
+                for dim in 0..3 {
+                    for dir in [-1i8, 1] {
+                        scans.push(Scan::Face { dim, dir });
+                    }
+                }
+                for scan in scans {
+                    let mut got = Vec::new();
+                    cells.heads_comoving(c, scan, k as usize, |h| got.push(h));
+                    got.sort_unstable();
+                    assert_eq!(got, expect(scan), "k {k} {c:?} {scan:?}");
+                }
+                // Up, the new column is x − k − 1 or x − k; down, x + k or x + k + 1.
+                let up = cells.comoving_next(c, 1, 1, k as usize);
+                assert_eq!(up, [md(x - k - 1), md(y + 1), c[2]]);
+                let down = cells.comoving_next(c, 1, -1, k as usize);
+                assert_eq!(down, [md(x + k), md(y - 1), c[2]]);
+                let ahead = cells.comoving_next(c, 2, 1, k as usize);
+                assert_eq!(ahead, [c[0], c[1], md(z + 1)]);
             }
         }
     }

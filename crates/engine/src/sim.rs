@@ -376,7 +376,7 @@ impl Engine {
         loop {
             let (tp, i) = self.queue.peek();
             if LOOK > 0 {
-                self.look_ahead::<LOOK>();
+                self.look_ahead::<F, LOOK>();
             }
             let tg = self.next_sample.min(self.next_epoch);
             if tg <= tp {
@@ -448,7 +448,7 @@ impl Engine {
     /// collision, the 9 a crossing brings into view. Only hints: nothing here changes a
     /// result.
     #[inline(always)]
-    fn look_ahead<const LOOK: u8>(&mut self) {
+    fn look_ahead<const F: u8, const LOOK: u8>(&mut self) {
         let a = self.queue.ahead();
         if a != NONE {
             self.prefetch_sphere(a);
@@ -462,7 +462,18 @@ impl Engine {
             let fetch = |h: u32| crate::hint::prefetch(&self.kin[(h as usize).min(last)]);
             let c = Cells::unpack(self.kin[b as usize].cell);
             let e = &self.ev[b as usize];
-            if e.coll_t <= e.cross_t {
+            if F == MOVING {
+                // The rows above and below are slid: the cells of the co-moving plan.
+                let k = self.bnd.k();
+                if e.coll_t <= e.cross_t {
+                    self.cells.heads_comoving(c, Scan::Full, k, fetch);
+                } else {
+                    let (dim, dir) = (e.cross_dim as usize, e.cross_dir);
+                    let next = self.cells.comoving_next(c, dim, dir, k);
+                    self.cells
+                        .heads_comoving(next, Scan::Face { dim, dir }, k, fetch);
+                }
+            } else if e.coll_t <= e.cross_t {
                 self.cells.heads_around(c, fetch);
             } else {
                 self.cells
