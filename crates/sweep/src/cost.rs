@@ -1,8 +1,10 @@
 //! How fast jobs run, for the estimates of `sweep plan` and `sweep status`: measured on the
 //! store's done jobs, or by a short calibration run when there are none.
 //!
-//! The unit of work is a collision: a job costs `collisions × N / 2` of them, and the engine's
-//! cost per collision depends only weakly on N (O(1) to O(log N)).
+//! The unit of work is a collision: a job costs `collisions × N / 2` of them. The engine's cost
+//! per collision is flat while its state fits in the processor's caches (N up to ~10^4) and
+//! grows beyond them (4–6 times at N = 10^6, docs/performance.md), which a calibration at
+//! [`CALIBRATION_N`] spheres does not see: [`size_note`] says so.
 
 use std::time::Instant;
 
@@ -69,6 +71,23 @@ pub fn calibrate(scene: &Scene) -> Option<Speed> {
     })
 }
 
+/// Spheres up to which the state of a job stays in the caches of the development machine and a
+/// collision costs about what it costs at [`CALIBRATION_N`] (docs/performance.md: 13% more at
+/// N = 8000).
+pub const CACHED_N: usize = 16_000;
+
+/// For an estimate from a calibration run, a warning when jobs are larger than what stays in
+/// the caches; `None` when every job is at most [`CACHED_N`] spheres.
+pub fn size_note(largest_n: usize) -> Option<String> {
+    (largest_n > CACHED_N).then(|| {
+        format!(
+            "note: the calibration ran at N = {CALIBRATION_N}; jobs of up to N = {largest_n} \
+             will take longer, since beyond the processor's caches a collision costs more (4–6 \
+             times at N = 10^6, docs/performance.md)"
+        )
+    })
+}
+
 /// A count in three significant digits: `950`, `1.23e6`.
 pub fn fmt_count(x: f64) -> String {
     if x.is_finite() && x.abs() < 1e4 {
@@ -102,6 +121,16 @@ pub fn fmt_duration(secs: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn large_jobs_get_a_note_on_the_calibration() {
+        assert_eq!(size_note(CACHED_N), None);
+        let note = size_note(1_000_000).unwrap();
+        assert!(
+            note.contains("N = 1000000") && note.contains("N = 1000;"),
+            "{note}"
+        );
+    }
 
     #[test]
     fn durations_read_naturally() {

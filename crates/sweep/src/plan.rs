@@ -260,9 +260,12 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
     };
     let work: f64 = left.iter().map(|(_, w)| w).sum();
     let jobs = plural(left.len() as u64, "job");
-    let speed = match cost::from_done(&store.jobs(None)?) {
-        Some(speed) => Some(speed),
-        None => cost::calibrate(first),
+    let (speed, note) = match cost::from_done(&store.jobs(None)?) {
+        Some(speed) => (Some(speed), None),
+        None => {
+            let largest = left.iter().map(|(s, _)| s.n).max().unwrap_or(0);
+            (cost::calibrate(first), cost::size_note(largest))
+        }
     };
     let Some(speed) = speed else {
         writeln!(
@@ -286,6 +289,9 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
         fmt_count(speed.collisions_per_s),
         speed.source
     )?;
+    if let Some(note) = note {
+        writeln!(std::io::stdout(), "{note}")?;
+    }
     Ok(())
 }
 
