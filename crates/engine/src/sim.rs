@@ -847,14 +847,14 @@ impl Engine {
         get: impl Fn(usize) -> (u32, V3, f64),
         best: &mut (f64, u32, u32),
     ) {
+        // An odd last sphere is tried in both lanes: the same time twice, and of equal times
+        // the first found stays, so the result is that of trying it once (without a branch on
+        // whether `n` is odd).
         let mut k = 0;
-        while k + 1 < n {
-            self.try_pair2::<NEAREST_X>(i, ri, vi, get(k), get(k + 1), best);
+        while k < n {
+            let b = (k + 1).min(n - 1);
+            self.try_pair2::<NEAREST_X>(i, ri, vi, get(k), get(b), best);
             k += 2;
-        }
-        if k < n {
-            let (p, shift, svx) = get(k);
-            self.try_pair::<NEAREST_X>(i, ri, vi, p, shift, svx, best);
         }
     }
 
