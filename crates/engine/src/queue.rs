@@ -269,30 +269,29 @@ impl EventQueue {
     pub fn ahead(&mut self) -> u32 {
         let first = self.cur + 1;
         let last = (self.cur + AHEAD).min(self.nb.saturating_sub(1));
-        if self.ahead_bucket < first || self.ahead_bucket > last {
-            self.ahead_bucket = first;
-            self.ahead_node = NONE;
-        }
-        // Past the end of a list, on to the next bucket's, and from the last back to the
-        // first: at most every bucket of the look-ahead once.
-        for _ in first..=last {
-            let node = if self.ahead_node == NONE {
-                self.next[self.header(self.ahead_bucket)]
-            } else {
-                self.next[self.ahead_node as usize]
-            };
-            if node != NONE {
-                self.ahead_node = node;
-                return node;
-            }
-            self.ahead_node = NONE;
-            self.ahead_bucket = if self.ahead_bucket < last {
-                self.ahead_bucket + 1
-            } else {
-                first
-            };
-        }
-        NONE
+        // Written with selects: whether a list has ended, or the current bucket has moved on,
+        // is a coin toss for a branch. Out of the look-ahead's buckets: start at the first.
+        let out = (self.ahead_bucket < first) | (self.ahead_bucket > last);
+        let bucket = if out { first } else { self.ahead_bucket };
+        let from = if out { NONE } else { self.ahead_node };
+        let slot = if from == NONE {
+            self.header(bucket)
+        } else {
+            from as usize
+        };
+        let node = self.next[slot];
+        // Past the end of a list, on to the next bucket's first node (from the last bucket,
+        // back to the first one's); an empty one there is skipped at the next call.
+        let end = node == NONE;
+        let following = if bucket < last { bucket + 1 } else { first };
+        let node = if end {
+            self.next[self.header(following)]
+        } else {
+            node
+        };
+        self.ahead_bucket = if end { following } else { bucket };
+        self.ahead_node = node;
+        node
     }
 
     /// The memory of sphere `i`'s key and links, asked for early ([`EventQueue::ahead`]).
