@@ -619,7 +619,8 @@ impl Engine {
                 p = self.cells.next(p);
             }
         }
-        self.try_listed::<false>(i, ri, vi, n, |k| (heads[k], NO_SHIFT, -0.0), best);
+        let full = K == 27;
+        self.try_listed::<false>(i, ri, vi, n, |k| (heads[k], NO_SHIFT, -0.0), full, best);
     }
 
     /// [`Engine::walk_padded`] compiled for each length of offsets.
@@ -696,6 +697,7 @@ impl Engine {
                 let (p, qx, qz) = heads[k];
                 (p, [sx0 + f64::from(qx) * l, sy, f64::from(qz) * l], svx)
             },
+            matches!(scan, Scan::Full),
             best,
         );
     }
@@ -735,6 +737,7 @@ impl Engine {
                 let (p, pc) = heads[k];
                 (p, self.cells.padded_target(pc as usize).1, 0.0)
             },
+            K >= 18,
             best,
         );
     }
@@ -808,6 +811,7 @@ impl Engine {
                 let (shift, svx) = images[img as usize];
                 (p, shift, svx)
             },
+            matches!(scan, Scan::Full),
             best,
         );
     }
@@ -845,6 +849,7 @@ impl Engine {
         vi: V3,
         n: usize,
         get: impl Fn(usize) -> (u32, V3, f64),
+        full: bool,
         best: &mut (f64, u32, u32),
     ) {
         // An odd last sphere is tried in both lanes: the same time twice, and of equal times
@@ -853,7 +858,7 @@ impl Engine {
         let mut k = 0;
         while k < n {
             let b = (k + 1).min(n - 1);
-            self.try_pair2::<NEAREST_X>(i, ri, vi, get(k), get(b), best);
+            self.try_pair2::<NEAREST_X>(i, ri, vi, get(k), get(b), full, best);
             k += 2;
         }
     }
@@ -861,6 +866,7 @@ impl Engine {
     /// [`Engine::try_pair`] for two spheres `(sphere, shift, v_x shift)`, first `a` then `b`,
     /// with their pair times computed together ([`pair_time_or_inf2`]).
     #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
     fn try_pair2<const NEAREST_X: bool>(
         &self,
         i: u32,
@@ -868,6 +874,7 @@ impl Engine {
         vi: V3,
         a: (u32, V3, f64),
         b: (u32, V3, f64),
+        full: bool,
         best: &mut (f64, u32, u32),
     ) {
         let now = self.now;
@@ -890,7 +897,13 @@ impl Engine {
         // found stays.
         for (t, (p, k)) in tau.into_iter().zip([(a.0, ka), (b.0, kb)]) {
             let t = if p == i { f64::INFINITY } else { now + t };
-            if t < best.0 {
+            if full {
+                // A full scan starts from no collision, and its first hits keep improving on
+                // each other: whether one does is a coin toss for a branch.
+                *best = std::hint::select_unpredictable(t < best.0, (t, p, k.stamp), *best);
+            } else if t < best.0 {
+                // A face scan starts from the sphere's earliest collision so far, which its
+                // few candidates seldom beat.
                 *best = (t, p, k.stamp);
             }
         }
