@@ -615,7 +615,7 @@ impl Engine {
             n += usize::from(h != NONE);
             let mut p = self.cells.next_of(h);
             while p != NONE {
-                self.try_pair::<false>(i, ri, vi, p, NO_SHIFT, -0.0, best);
+                self.try_pair::<false>(i, ri, vi, p, NO_SHIFT, -0.0, K == 27, best);
                 p = self.cells.next(p);
             }
         }
@@ -683,7 +683,16 @@ impl Engine {
                 let mut p = self.cells.next_of(h);
                 while p != NONE {
                     let shift = [sx0 + qx as f64 * l, sy, qz as f64 * l];
-                    self.try_pair::<false>(i, ri, vi, p, shift, svx, best);
+                    self.try_pair::<false>(
+                        i,
+                        ri,
+                        vi,
+                        p,
+                        shift,
+                        svx,
+                        matches!(scan, Scan::Full),
+                        best,
+                    );
                     p = self.cells.next(p);
                 }
             }
@@ -724,7 +733,7 @@ impl Engine {
             n += usize::from(h != NONE);
             let mut p = self.cells.next_of(h);
             while p != NONE {
-                self.try_pair::<false>(i, ri, vi, p, shift, 0.0, best);
+                self.try_pair::<false>(i, ri, vi, p, shift, 0.0, K >= 18, best);
                 p = self.cells.next(p);
             }
         }
@@ -790,7 +799,16 @@ impl Engine {
                     n += usize::from(h != NONE);
                     let mut p = self.cells.next_of(h);
                     while p != NONE {
-                        self.try_pair::<true>(i, ri, vi, p, shift, svx, best);
+                        self.try_pair::<true>(
+                            i,
+                            ri,
+                            vi,
+                            p,
+                            shift,
+                            svx,
+                            matches!(scan, Scan::Full),
+                            best,
+                        );
                         p = self.cells.next(p);
                     }
                     x += 1;
@@ -833,7 +851,7 @@ impl Engine {
     ) {
         let mut p = self.cells.head(cell);
         while p != NONE {
-            self.try_pair::<NEAREST_X>(i, ri, vi, p, shift, svx, best);
+            self.try_pair::<NEAREST_X>(i, ri, vi, p, shift, svx, false, best);
             p = self.cells.next(p);
         }
     }
@@ -922,6 +940,7 @@ impl Engine {
         p: u32,
         shift: V3,
         svx: f64,
+        full: bool,
         best: &mut (f64, u32, u32),
     ) {
         if p == i {
@@ -940,7 +959,10 @@ impl Engine {
         }
         let dv = [kp.v[0] + svx - vi[0], kp.v[1] - vi[1], kp.v[2] - vi[2]];
         let t = now + pair_time_or_inf(dr, dv);
-        if t < best.0 {
+        if full {
+            // As in `try_pair2`.
+            *best = std::hint::select_unpredictable(t < best.0, (t, p, kp.stamp), *best);
+        } else if t < best.0 {
             *best = (t, p, kp.stamp);
         }
     }
