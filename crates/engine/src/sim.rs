@@ -661,6 +661,7 @@ impl Engine {
     ) {
         let m = self.cells.m();
         let l = self.bnd.length();
+        let full = matches!(scan, Scan::Full);
         let (x_lo, x_hi) = self.cells.sheared_window(c[0], self.bnd.k(), le, scan);
         let ny = if le > 0 { 0 } else { m - 1 };
         let q = f64::from(le);
@@ -683,16 +684,7 @@ impl Engine {
                 let mut p = self.cells.next_of(h);
                 while p != NONE {
                     let shift = [sx0 + qx as f64 * l, sy, qz as f64 * l];
-                    self.try_pair::<false>(
-                        i,
-                        ri,
-                        vi,
-                        p,
-                        shift,
-                        svx,
-                        matches!(scan, Scan::Full),
-                        best,
-                    );
+                    self.try_pair::<false>(i, ri, vi, p, shift, svx, full, best);
                     p = self.cells.next(p);
                 }
             }
@@ -706,7 +698,7 @@ impl Engine {
                 let (p, qx, qz) = heads[k];
                 (p, [sx0 + f64::from(qx) * l, sy, f64::from(qz) * l], svx)
             },
-            matches!(scan, Scan::Full),
+            full,
             best,
         );
     }
@@ -765,6 +757,7 @@ impl Engine {
     ) {
         let m = self.cells.m();
         let l = self.bnd.length();
+        let full = matches!(scan, Scan::Full);
         let plan = self.cells.comoving_plan(c, scan, self.bnd.k());
         // At most 3 rows × 3 planes × 4 columns; one image per row and plane.
         let mut heads = [(NONE, 0u8); 36];
@@ -799,16 +792,7 @@ impl Engine {
                     n += usize::from(h != NONE);
                     let mut p = self.cells.next_of(h);
                     while p != NONE {
-                        self.try_pair::<true>(
-                            i,
-                            ri,
-                            vi,
-                            p,
-                            shift,
-                            svx,
-                            matches!(scan, Scan::Full),
-                            best,
-                        );
+                        self.try_pair::<true>(i, ri, vi, p, shift, svx, full, best);
                         p = self.cells.next(p);
                     }
                     x += 1;
@@ -829,7 +813,7 @@ impl Engine {
                 let (shift, svx) = images[img as usize];
                 (p, shift, svx)
             },
-            matches!(scan, Scan::Full),
+            full,
             best,
         );
     }
