@@ -607,6 +607,7 @@ impl Engine {
         offsets: &[isize; K],
         best: &mut (f64, u32, u32),
     ) {
+        let full = K == 27;
         let mut heads = [NONE; K];
         let mut n = 0;
         for &o in offsets {
@@ -615,11 +616,10 @@ impl Engine {
             n += usize::from(h != NONE);
             let mut p = self.cells.next_of(h);
             while p != NONE {
-                self.try_pair::<false>(i, ri, vi, p, NO_SHIFT, -0.0, K == 27, best);
+                self.try_pair::<false>(i, ri, vi, p, NO_SHIFT, -0.0, full, best);
                 p = self.cells.next(p);
             }
         }
-        let full = K == 27;
         self.try_listed::<false>(i, ri, vi, n, |k| (heads[k], NO_SHIFT, -0.0), full, best);
     }
 
@@ -715,6 +715,8 @@ impl Engine {
         offsets: &[isize; K],
         best: &mut (f64, u32, u32),
     ) {
+        // The 27 cells of a full scan, or the 18 of one next to a sheared face.
+        let full = K >= 18;
         let mut heads = [(NONE, 0u32); K];
         let mut n = 0;
         for &o in offsets {
@@ -725,7 +727,7 @@ impl Engine {
             n += usize::from(h != NONE);
             let mut p = self.cells.next_of(h);
             while p != NONE {
-                self.try_pair::<false>(i, ri, vi, p, shift, 0.0, K >= 18, best);
+                self.try_pair::<false>(i, ri, vi, p, shift, 0.0, full, best);
                 p = self.cells.next(p);
             }
         }
@@ -738,7 +740,7 @@ impl Engine {
                 let (p, pc) = heads[k];
                 (p, self.cells.padded_target(pc as usize).1, 0.0)
             },
-            K >= 18,
+            full,
             best,
         );
     }
@@ -841,7 +843,8 @@ impl Engine {
     }
 
     /// [`Engine::try_pair`] for the `n` gathered spheres `get(0..n)` (sphere, image shift,
-    /// `v_x` shift), in that order, two at a time.
+    /// `v_x` shift), in that order, two at a time; `full` for a full scan (see
+    /// [`Engine::try_pair2`]).
     #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
     #[inline(always)]
     fn try_listed<const NEAREST_X: bool>(
@@ -913,7 +916,8 @@ impl Engine {
 
     /// Keeps in `best` the earlier of its collision and that of i with p (through the image
     /// `shift`, `svx`). Of two at the same time the first found stays, so a scan visits its
-    /// cells and spheres in a fixed order.
+    /// cells and spheres in a fixed order. With `full` (a full scan) the earlier is kept with
+    /// a select rather than a branch, as in [`Engine::try_pair2`].
     #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
     #[inline(always)]
     fn try_pair<const NEAREST_X: bool>(
