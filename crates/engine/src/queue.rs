@@ -260,7 +260,7 @@ impl EventQueue {
     }
 
     /// A sphere whose event comes a few events after the earliest, or `NONE`: a look-ahead
-    /// that walks the lists of the next [`AHEAD`] buckets one node per call, so that the
+    /// that walks the lists of the next `AHEAD` (2) buckets one step per call, so that the
     /// event loop can ask for the memory of its coming events early (at large N every event
     /// otherwise waits for several misses in a row: the calendar's lists, then the sphere).
     /// The look-ahead moves nothing; a node it holds may move meanwhile, which only makes it a

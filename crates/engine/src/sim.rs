@@ -59,7 +59,7 @@ pub enum CellFrame {
 }
 
 /// Spheres from which the event loop asks ahead for the records of the spheres of its coming
-/// events ([`Engine::look_ahead`]); below, it measured no faster.
+/// events (`Engine::look_ahead`); below, it measured no faster.
 pub const LOOK_AHEAD_FROM: usize = 2000;
 
 /// Spheres from which the look-ahead also asks for the spheres those events will scan; below,

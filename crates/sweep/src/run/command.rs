@@ -1,5 +1,5 @@
 //! `sweep run`: the coordinator. It alone owns the store connection and the progress bars;
-//! worker threads run the engines and send it a [`Msg`] for everything (STYLE 30).
+//! worker threads run the engines and send it a [`Msg`](crate::worker::Msg) for everything (STYLE 30).
 //!
 //! Each worker slot has its own store worker name. The coordinator claims a job for an idle
 //! slot (atomically, so two processes never run the same job; a job whose heartbeat is older
