@@ -58,13 +58,20 @@ struct Case {
     n: usize,
     phi: f64,
     engine: Engine,
-    /// Collisions per particle done so far.
-    cpp: f64,
     /// Collisions/s and events/s of each window.
     rates: Vec<(f64, f64)>,
-    /// The counters at the start and the end of the timed windows, and their summed wall time.
+    /// The counters at the start of the timed windows, and the windows' summed wall time.
     first: Counters,
     wall: f64,
+}
+
+/// Collisions and events (epochs included) from counters `a` to counters `b`.
+fn done(a: &Counters, b: &Counters) -> (f64, f64) {
+    let collisions = (b.collisions - a.collisions) as f64;
+    (
+        collisions,
+        (b.events - a.events + b.epochs - a.epochs) as f64,
+    )
 }
 
 /// Checks every flag before anything runs, naming the flag and its value.
@@ -115,7 +122,7 @@ fn check(a: &BenchArgs) -> Result<Vec<(&'static str, usize)>, UsageError> {
     Ok(cases)
 }
 
-/// Runs `e` until `cpp` collisions per particle.
+/// Runs `e` until `cpp` collisions per particle (or the end of its run).
 fn run_to(e: &mut Engine, n: usize, cpp: f64) -> Result<()> {
     let limit = (cpp * n as f64 / 2.0).round() as u64;
     while e.advance_to(limit)? == Status::Paused {}
@@ -159,7 +166,6 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             phi: s.phi,
             first: engine.counters().clone(),
             engine,
-            cpp: a.warmup,
             rates: Vec::new(),
             wall: 0.0,
         });
@@ -175,22 +181,11 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                 a.rounds
             ));
             let before = c.engine.counters().clone();
-            c.cpp = if round + 1 == a.rounds {
-                // The last window runs to the end of the run.
-                f64::INFINITY
-            } else {
-                c.cpp + a.measure
-            };
+            let end = a.warmup + (round + 1) as f64 * a.measure;
             let start = Instant::now();
-            if c.cpp.is_finite() {
-                run_to(&mut c.engine, c.n, c.cpp)?;
-            } else {
-                c.engine.run()?;
-            }
+            run_to(&mut c.engine, c.n, end)?;
             let wall = start.elapsed().as_secs_f64();
-            let after = c.engine.counters();
-            let coll = (after.collisions - before.collisions) as f64;
-            let events = (after.events - before.events + after.epochs - before.epochs) as f64;
+            let (coll, events) = done(&before, c.engine.counters());
             c.rates.push((coll / wall, events / wall));
             c.wall += wall;
             steps.done();
@@ -213,13 +208,13 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     );
     for c in &cases {
         let (c0, c1) = (&c.first, c.engine.counters());
-        let coll = (c1.collisions - c0.collisions) as f64;
-        let events = (c1.events - c0.events + c1.epochs - c0.epochs) as f64;
+        let (coll, events) = done(c0, c1);
         let per = |a: u64, b: u64| (a - b) as f64 / coll;
         let mut coll_rates: Vec<f64> = c.rates.iter().map(|r| r.0).collect();
         let mut event_rates: Vec<f64> = c.rates.iter().map(|r| r.1).collect();
         let per_round = coll_rates.clone();
         let rate = median(&mut coll_rates);
+        let event_rate = median(&mut event_rates);
         let (lowest, highest) = (coll_rates[0], coll_rates[coll_rates.len() - 1]);
         let bytes = c.engine.memory_bytes() as f64 / c.n as f64;
         let moving = c.engine.boundary().comoving();
@@ -229,7 +224,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             "collisions_per_s": rate,
             "collisions_per_s_lowest": lowest, "collisions_per_s_highest": highest,
             "collisions_per_s_rounds": per_round,
-            "events_per_s": median(&mut event_rates),
+            "events_per_s": event_rate,
             "per_collision": {
                 "events": events / coll,
                 "cell_crossings": per(c1.cell_crossings, c0.cell_crossings),
@@ -246,7 +241,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             c.name,
             c.n,
             rate,
-            median(&mut event_rates),
+            event_rate,
             per(c1.cell_crossings, c0.cell_crossings),
             per(c1.stale, c0.stale),
             per(c1.epochs, c0.epochs),
