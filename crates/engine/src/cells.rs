@@ -326,6 +326,17 @@ impl Cells {
         }
     }
 
+    /// The row or plane `d` (−1, 0, +1) away from `x`, wrapped into `[0, M)`, and the image
+    /// it is seen through (−1, 0, +1 box lengths), without a division.
+    #[inline(always)]
+    pub fn step(&self, x: usize, d: i8) -> (usize, f64) {
+        match (x, d) {
+            (0, -1) => (self.m - 1, -1.0),
+            (x, 1) if x + 1 == self.m => (0, 1.0),
+            (x, d) => ((x as isize + d as isize) as usize, 0.0),
+        }
+    }
+
     /// The first sphere of each cell that a co-moving scan `scan` from `c` visits (the cells
     /// of [`Cells::comoving_plan`]), `NONE` for an empty cell: for asking early for their
     /// memory.
@@ -333,17 +344,10 @@ impl Cells {
     pub fn heads_comoving(&self, c: [usize; 3], scan: Scan, k: usize, mut f: impl FnMut(u32)) {
         let m = self.m;
         let plan = self.comoving_plan(c, scan, k);
-        let near = |x: usize, d: i8| match d {
-            -1 if x == 0 => m - 1,
-            -1 => x - 1,
-            1 if x + 1 == m => 0,
-            1 => x + 1,
-            _ => x,
-        };
         for span in &plan.rows[..plan.n_rows] {
-            let ny = near(c[1], span.dy);
+            let ny = self.step(c[1], span.dy).0;
             for dz in plan.dz.0..=plan.dz.1 {
-                let row = (near(c[2], dz) * m + ny) * m;
+                let row = (self.step(c[2], dz).0 * m + ny) * m;
                 let mut x = (span.x0 as usize).min(m - 1);
                 for _ in 0..span.nx {
                     f(self.head[row + x]);

@@ -767,22 +767,14 @@ impl Engine {
         let mut images = [([0.0; 3], 0.0); 9];
         let mut n_images = 0;
         for span in &plan.rows[..plan.n_rows] {
-            let (ny, qy) = match (c[1], span.dy) {
-                (0, -1) => (m - 1, -1.0),
-                (y, 1) if y + 1 == m => (0, 1.0),
-                (y, d) => ((y as isize + d as isize) as usize, 0.0),
-            };
+            let (ny, qy) = self.cells.step(c[1], span.dy);
             let (sx, svx) = if qy != 0.0 {
                 (qy * self.bnd.delta_eff(self.now), qy * self.bnd.gl())
             } else {
                 (0.0, 0.0)
             };
             for dz in plan.dz.0..=plan.dz.1 {
-                let (nz, qz) = match (c[2], dz) {
-                    (0, -1) => (m - 1, -1.0),
-                    (z, 1) if z + 1 == m => (0, 1.0),
-                    (z, d) => ((z as isize + d as isize) as usize, 0.0),
-                };
+                let (nz, qz) = self.cells.step(c[2], dz);
                 let shift = [sx, qy * l, qz * l];
                 images[n_images] = (shift, svx);
                 let row = (nz * m + ny) * m;
