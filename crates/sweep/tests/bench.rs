@@ -1,21 +1,18 @@
 //! `sweep bench`: its JSON lines (medians of rounds, events per collision by kind) checked
 //! against kinetic theory, and its errors.
 
-use std::process::Command;
+mod util;
 
 use serde_json::Value;
+use util::Dir;
 
-fn bench(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_sweep"))
-        .arg("bench")
-        .args(args)
-        .output()
-        .expect("run sweep bench");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+/// `sweep bench ARGS` in a fresh directory of its own (`dir`): exit status, stdout, stderr.
+fn bench(dir: &str, args: &[&str]) -> (i32, String, String) {
+    let args: Vec<&str> = std::iter::once("bench")
+        .chain(args.iter().copied())
+        .collect();
+    let run = Dir::new(dir).sweep(&args);
+    (run.code.unwrap_or(-1), run.stdout, run.stderr)
 }
 
 /// Cell crossings per collision of an elastic hard-sphere gas in equilibrium, from kinetic
@@ -34,18 +31,21 @@ fn crossings_per_collision(phi: f64, n_spheres: usize, cells_per_side: usize) ->
 
 #[test]
 fn reports_medians_of_its_rounds_and_the_crossings_of_kinetic_theory() {
-    let (code, out, err) = bench(&[
-        "--scene",
-        "elastic,dense",
-        "--n",
-        "1000",
-        "--warmup",
-        "5",
-        "--measure",
-        "10",
-        "--rounds",
-        "3",
-    ]);
+    let (code, out, err) = bench(
+        "bench-rounds",
+        &[
+            "--scene",
+            "elastic,dense",
+            "--n",
+            "1000",
+            "--warmup",
+            "5",
+            "--measure",
+            "10",
+            "--rounds",
+            "3",
+        ],
+    );
     assert_eq!(code, 0, "{err}");
     let rows: Vec<Value> = out
         .lines()
@@ -99,7 +99,7 @@ fn bad_flags_exit_2_naming_the_flag_before_anything_runs() {
         (vec!["--n", "1000,1"], "--n"),
         (vec!["--scene", "elastic,foo"], "--scene"),
     ] {
-        let (code, out, err) = bench(&args);
+        let (code, out, err) = bench("bench-bad-flags", &args);
         assert_eq!(code, 2, "{args:?}: {err}");
         assert_eq!(out, "", "{args:?}: no row before the error");
         assert_eq!(err.lines().count(), 1, "{args:?}: {err}");
