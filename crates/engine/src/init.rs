@@ -26,15 +26,20 @@ pub fn positions(
     rng: &mut Xoshiro256PlusPlus,
 ) -> Result<Vec<V3>, SceneError> {
     if phi <= RANDOM_INSERTION_MAX_PHI {
-        if let Some(p) = random_insertion(n, l, rng) {
+        // Cells at least one diameter wide, so that an overlap lies in the 27 cells around; and
+        // no more of them than about 2n, so that the grid grows with n rather than with the
+        // volume (at φ = 0.01 unit cells would be 50 per sphere, 2.5 times the engine's
+        // memory). The test is exact whatever the width: the positions do not depend on it.
+        let m = (l.floor() as usize).min(insertion_cells_per_side(n)).max(1);
+        if let Some(p) = random_insertion(n, l, m, rng) {
             return Ok(p);
         }
     }
     lattice(n, l, rng).ok_or(SceneError::NoInitialState { n, phi })
 }
 
-fn random_insertion(n: usize, l: f64, rng: &mut Xoshiro256PlusPlus) -> Option<Vec<V3>> {
-    let m = ((l / 1.0).floor() as usize).max(1);
+/// Random sequential insertion over a grid of `m³` cells (of width `l/m ≥ 1`).
+fn random_insertion(n: usize, l: f64, m: usize, rng: &mut Xoshiro256PlusPlus) -> Option<Vec<V3>> {
     let mut cells = Cells::new(m, l, n);
     let bnd = Boundary::new(l, 0.0, m);
     let mut pos: Vec<V3> = Vec::with_capacity(n);
@@ -71,6 +76,18 @@ fn random_insertion(n: usize, l: f64, rng: &mut Xoshiro256PlusPlus) -> Option<Ve
         }
     }
     Some(pos)
+}
+
+/// Cells per side of the insertion grid for `n` spheres: the cube root of `2n`, rounded up.
+fn insertion_cells_per_side(n: usize) -> usize {
+    let mut m = (2.0 * n as f64).cbrt().ceil() as usize;
+    while m > 1 && (m - 1).pow(3) >= 2 * n {
+        m -= 1;
+    }
+    while m.pow(3) < 2 * n {
+        m += 1;
+    }
+    m
 }
 
 /// FCC sites of the smallest lattice with at least `n` sites, in random order.
@@ -148,6 +165,29 @@ mod tests {
             }
         }
         best
+    }
+
+    #[test]
+    fn insertion_positions_do_not_depend_on_the_grid() {
+        // Unit cells (what the grid was) and the grid of about 2n cells, at φ = 0.01 and 0.05.
+        for &(n, phi) in &[(400usize, 0.01), (400, 0.05)] {
+            let l = (n as f64 * std::f64::consts::PI / (6.0 * phi)).cbrt();
+            let m = insertion_cells_per_side(n).min(l.floor() as usize);
+            let start = |m| {
+                let mut rng = Xoshiro256PlusPlus::seed_from_u64(9);
+                random_insertion(n, l, m, &mut rng).unwrap()
+            };
+            assert_ne!(
+                m,
+                l.floor() as usize,
+                "n {n} phi {phi}: the two grids differ"
+            );
+            assert_eq!(start(l.floor() as usize), start(m), "n {n} phi {phi}");
+        }
+        for n in [1usize, 2, 3, 4, 5, 1000, 123_457, 1_000_000] {
+            let m = insertion_cells_per_side(n);
+            assert!(m.pow(3) >= 2 * n && (m - 1).pow(3) < 2 * n, "n {n}: m {m}");
+        }
     }
 
     #[test]
