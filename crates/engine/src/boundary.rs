@@ -52,6 +52,11 @@ pub struct Boundary {
 }
 
 impl Boundary {
+    /// Cells per side of the grid it was made for.
+    pub(crate) fn cells_per_side(&self) -> usize {
+        self.m
+    }
+
     /// A boundary for box edge `l`, shear rate `gamma` and a grid of `m` cells per side.
     pub fn new(l: f64, gamma: f64, m: usize) -> Self {
         Boundary {

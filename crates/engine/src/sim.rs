@@ -184,11 +184,23 @@ pub fn enskog_collision_frequency(phi: f64, temperature: f64) -> f64 {
     4.0 * n * carnahan_starling_g(phi) * (std::f64::consts::PI * temperature).sqrt()
 }
 
-/// The cell width chosen for a density when the scene does not fix it: a quarter of the
-/// mean free path, and never below the diameter. Fewer cell crossings per collision on one
-/// side, fewer spheres per scanned cell on the other (see docs/performance.md).
+/// The density at which the cell width was tuned (the paper's): cells of a quarter of the
+/// mean free path hold 0.45 spheres on average there.
+const CELL_TUNED_PHI: f64 = 0.01;
+
+/// The cell width chosen for a density when the scene does not fix it: a quarter of the mean
+/// free path, but no wider than cells holding as many spheres on average as those at
+/// `CELL_TUNED_PHI` (0.45), and never below the diameter. Fewer cell crossings per collision
+/// on one side, fewer spheres per scanned cell on the other (see docs/performance.md). The
+/// mean free path grows as 1/φ, the spacing of the spheres only as φ^(−1/3): below φ = 0.01 a
+/// quarter of the former would put ~50 spheres in a cell at φ = 0.001, and every scan would
+/// try them all.
 pub fn auto_cell_size(phi: f64) -> f64 {
-    (0.25 * enskog_mean_free_path(phi)).max(1.0)
+    let quarter = 0.25 * enskog_mean_free_path(phi);
+    // The same mean occupancy `n w³` as at the tuned density (exactly its width there).
+    let same_occupancy =
+        0.25 * enskog_mean_free_path(CELL_TUNED_PHI) * (CELL_TUNED_PHI / phi).cbrt();
+    quarter.min(same_occupancy).max(1.0)
 }
 
 impl Engine {
@@ -1371,6 +1383,30 @@ mod tests {
                     self.scan_cell::<false>(i, ri, ki.v, cell, shift, svx, best);
                 },
             );
+        }
+    }
+
+    /// The automatic cell width: a quarter of the mean free path at φ = 0.01 (to the bit:
+    /// the paper's runs keep their grid), the mean occupancy of those cells below it, the
+    /// diameter above.
+    #[test]
+    fn automatic_cells_hold_at_most_the_occupancy_of_the_tuned_density() {
+        let occupancy = |phi: f64| 6.0 * phi / std::f64::consts::PI * auto_cell_size(phi).powi(3);
+        assert_eq!(auto_cell_size(0.01), 0.25 * enskog_mean_free_path(0.01));
+        let tuned = occupancy(0.01);
+        assert!((0.44..0.46).contains(&tuned), "{tuned}");
+        for phi in [1e-4, 0.001, 0.003, 0.009] {
+            // A quarter of the mean free path would hold 5 spheres at φ = 0.003, 48 at 0.001.
+            assert!(0.25 * enskog_mean_free_path(phi) > auto_cell_size(phi));
+            let o = occupancy(phi);
+            assert!((o - tuned).abs() < 1e-12, "phi {phi}: {o} spheres per cell");
+        }
+        for phi in [0.011, 0.02] {
+            assert_eq!(auto_cell_size(phi), 0.25 * enskog_mean_free_path(phi));
+            assert!(occupancy(phi) < tuned);
+        }
+        for phi in [0.03, 0.1, 0.3, 0.5] {
+            assert_eq!(auto_cell_size(phi), 1.0);
         }
     }
 

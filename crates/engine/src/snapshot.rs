@@ -113,6 +113,16 @@ impl Engine {
             ));
         }
         let mut e = Engine::empty(s.scene, s.rng);
+        // The grid follows from the scene (`auto_cell_size` when it sets none), by the rule of
+        // the version that took the snapshot; under another rule the stored boundary would
+        // describe a grid the engine does not have.
+        if s.bnd.cells_per_side() != e.cells_per_side() {
+            return Err(EngineError::BadSnapshot(format!(
+                "its grid has {} cells per side, the scene's has {} here",
+                s.bnd.cells_per_side(),
+                e.cells_per_side()
+            )));
+        }
         e.kin = s.kin;
         e.spin = s.spin;
         e.t_last = s.t_last;
@@ -138,5 +148,29 @@ impl Engine {
         e.p0 = s.p0;
         e.rebuild();
         Ok(e)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A snapshot taken where the scene gave another grid (as under an earlier rule for the
+    /// automatic cell width) is refused rather than continued on a mismatched grid.
+    #[test]
+    fn snapshot_of_another_grid_is_refused() {
+        let mut scene = Scene::new(300, 0.01, 0.9, 0.0, 0.1);
+        scene.shear = 1.0;
+        let e = Engine::new(&scene).unwrap();
+        let m = e.cells_per_side();
+        assert!(Engine::restore(e.snapshot(), None).is_ok());
+        let mut snap = e.snapshot();
+        // The same state, but a scene whose cells are twice as wide.
+        snap.scene.cell_size = Some(2.0 * scene.box_length() / m as f64);
+        let Err(err) = Engine::restore(snap, None) else {
+            panic!("restored on another grid");
+        };
+        let err = err.to_string();
+        assert!(err.contains(&format!("{m} cells per side")), "{err}");
     }
 }
