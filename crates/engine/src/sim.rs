@@ -43,13 +43,27 @@ pub use crate::boundary::COMOVING_MIN_CELLS;
 /// gas heats up from its cold initial state); co-moving cells scan about 30% more cells per
 /// event (four-column windows in every neighbour row). Over a run of the reference scene from
 /// its initial state they break even between 32 cells per side (N = 15 000, 5% slower) and 39
-/// (N = 27 000, 8% faster); see docs/performance.md.
+/// (N = 27 000, 8% faster); see docs/performance.md. The count is of cells of a quarter of the
+/// mean free path (at least a diameter), the width tuned at φ = 0.01, whatever the width of
+/// the scene's cells: the extra crossings follow the ratio of the mean flow across the box
+/// (`γL/2`) to the thermal speed, which in a sheared dilute gas scales as `γℓ`, so the ratio
+/// is set by `L/ℓ`. At φ = 0.001 (cells of 6.2 d, N = 64 000, 52 cells per side) fixed cells
+/// ran 1.5 times as fast as co-moving ones in the steady state.
 pub const COMOVING_FROM_CELLS: usize = 36;
+
+/// Whether a sheared scene gets co-moving cells by default (`m` cells per side): its box
+/// spans [`COMOVING_FROM_CELLS`] cells of a quarter of the mean free path (at least a
+/// diameter wide). At φ ≥ 0.01 with the automatic width that is `m ≥ 36`.
+fn comoving_by_default(scene: &Scene, m: usize) -> bool {
+    let tuned_width = (0.25 * enskog_mean_free_path(scene.phi)).max(1.0);
+    scene.box_length() / tuned_width >= COMOVING_FROM_CELLS as f64 && m >= COMOVING_MIN_CELLS
+}
 
 /// Which neighbour grid an engine uses under shear.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum CellFrame {
-    /// Co-moving cells from [`COMOVING_FROM_CELLS`] cells per side, fixed ones below.
+    /// Co-moving cells for boxes of [`COMOVING_FROM_CELLS`] cells of a quarter of the mean
+    /// free path and more, fixed ones below.
     Auto,
     /// Cells fixed in the box.
     Lab,
@@ -222,7 +236,7 @@ impl Engine {
         let mut e = Self::empty(scene.clone(), rng);
         let m = e.cells.m();
         let comoving = match frame {
-            CellFrame::Auto => m >= COMOVING_FROM_CELLS,
+            CellFrame::Auto => comoving_by_default(scene, m),
             CellFrame::Lab => false,
             CellFrame::Comoving => m >= COMOVING_MIN_CELLS,
         };
@@ -1408,6 +1422,27 @@ mod tests {
         for phi in [0.03, 0.1, 0.3, 0.5] {
             assert_eq!(auto_cell_size(phi), 1.0);
         }
+    }
+
+    /// The default grid under shear: at φ = 0.01 co-moving from 36 cells per side, as it was
+    /// tuned; below, only once the box spans as many mean free paths.
+    #[test]
+    fn comoving_cells_by_default_follow_the_box_in_mean_free_paths() {
+        let cells = |s: &Scene| (s.box_length() / auto_cell_size(s.phi)).floor() as usize;
+        for n in (8000..60_000).step_by(1000) {
+            let s = Scene::new(n, 0.01, 0.9, 0.0, 0.1);
+            let m = cells(&s);
+            assert_eq!(
+                comoving_by_default(&s, m),
+                m >= COMOVING_FROM_CELLS,
+                "n {n}"
+            );
+        }
+        // φ = 0.001: 52 cells per side of 6.2 d at N = 64 000, but 2.7 mean free paths.
+        let s = Scene::new(64_000, 0.001, 0.9, 0.0, 0.1);
+        assert!(cells(&s) >= COMOVING_FROM_CELLS && !comoving_by_default(&s, cells(&s)));
+        let s = Scene::new(3_000_000, 0.001, 0.9, 0.0, 0.1);
+        assert!(comoving_by_default(&s, cells(&s)));
     }
 
     /// The look-ahead only hints: each of its depths, on each variant of the loop, runs the
