@@ -242,7 +242,8 @@ pub fn store(text: &str, plan: &Plan, db: &Path) -> Result<()> {
 }
 
 /// Prints what is left to run of the sweep and its estimated CPU time, at the speed of the
-/// store's done jobs or, without any, of a short calibration run.
+/// store's done jobs or, without any, of a short calibration run for each density of the jobs
+/// left.
 fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
     let left: Vec<(Scene, f64)> = store
         .jobs(Some(&plan.name))?
@@ -254,40 +255,92 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
             Some((scene, remaining))
         })
         .collect();
-    let Some((first, _)) = left.first() else {
+    if left.is_empty() {
         writeln!(std::io::stdout(), "nothing left to run in this sweep")?;
         return Ok(());
-    };
+    }
     let work: f64 = left.iter().map(|(_, w)| w).sum();
     let jobs = plural(left.len() as u64, "job");
-    let (speed, note) = match cost::from_done(&store.jobs(None)?) {
-        Some(speed) => (Some(speed), None),
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let parallel = cores.min(left.len());
+    // The speed of every job left, collisions per second of one worker.
+    let (job_speeds, speed, note): (Vec<f64>, String, _) = match cost::from_done(&store.jobs(None)?)
+    {
+        Some(speed) => (
+            vec![speed.collisions_per_s; left.len()],
+            format!(
+                "at {} collisions/s {}",
+                fmt_count(speed.collisions_per_s),
+                speed.source
+            ),
+            None,
+        ),
         None => {
+            // One calibration per density: the speed changes tenfold from φ = 0.001 to 0.3.
+            let mut calibrated: Vec<(f64, cost::Speed)> = Vec::new();
+            for (scene, _) in &left {
+                if calibrated.iter().any(|(phi, _)| *phi == scene.phi) {
+                    continue;
+                }
+                let Some(speed) = cost::calibrate(scene) else {
+                    writeln!(
+                        std::io::stdout(),
+                        "left to run: {jobs}, {} collisions (speed unknown: the calibration run \
+                         of {} failed)",
+                        fmt_count(work),
+                        label(scene)
+                    )?;
+                    return Ok(());
+                };
+                calibrated.push((scene.phi, speed));
+            }
+            let speed_of = |phi: f64| {
+                calibrated
+                    .iter()
+                    .find(|(p, _)| *p == phi)
+                    .map_or(f64::NAN, |(_, s)| s.collisions_per_s)
+            };
+            let job_speeds = left.iter().map(|(s, _)| speed_of(s.phi)).collect();
+            let speed = match calibrated.as_slice() {
+                [(_, one)] => {
+                    format!(
+                        "at {} collisions/s {}",
+                        fmt_count(one.collisions_per_s),
+                        one.source
+                    )
+                }
+                many => {
+                    let (lo, hi) = many
+                        .iter()
+                        .fold((f64::INFINITY, 0.0f64), |(lo, hi), (_, s)| {
+                            (lo.min(s.collisions_per_s), hi.max(s.collisions_per_s))
+                        });
+                    format!(
+                        "at {} to {} collisions/s measured on {} calibration runs, one per φ",
+                        fmt_count(lo),
+                        fmt_count(hi),
+                        many.len()
+                    )
+                }
+            };
             let largest = left.iter().map(|(s, _)| s.n).max().unwrap_or(0);
-            (cost::calibrate(first), cost::size_note(largest))
+            (job_speeds, speed, cost::size_note(largest))
         }
     };
-    let Some(speed) = speed else {
-        writeln!(
-            std::io::stdout(),
-            "left to run: {jobs}, {} collisions (speed unknown: the calibration run of {} failed)",
-            fmt_count(work),
-            label(first)
-        )?;
-        return Ok(());
-    };
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let cpu = work / speed.collisions_per_s;
-    let parallel = cores.min(left.len());
+    let times: Vec<f64> = left
+        .iter()
+        .zip(&job_speeds)
+        .map(|((_, w), v)| w / v)
+        .collect();
+    let cpu: f64 = times.iter().sum();
+    // On `parallel` workers the sweep takes at least its share of each and its longest job.
+    let wall = times.iter().fold(cpu / parallel as f64, |a, &t| a.max(t));
     writeln!(
         std::io::stdout(),
-        "left to run: {jobs}, {} collisions, about {} of CPU time ({} on {cores} cores) \
-         at {} collisions/s {}",
+        "left to run: {jobs}, {} collisions, about {} of CPU time ({} on {cores} cores) {speed}",
         fmt_count(work),
         fmt_duration(cpu),
-        fmt_duration(cpu / parallel as f64),
-        fmt_count(speed.collisions_per_s),
-        speed.source
+        fmt_duration(wall),
     )?;
     if let Some(note) = note {
         writeln!(std::io::stdout(), "{note}")?;

@@ -147,6 +147,25 @@ mod plan {
     }
 
     #[test]
+    fn the_estimate_calibrates_each_density() {
+        let dir = Dir::new("plan-densities");
+        dir.write(
+            "d.json",
+            r#"{"version": 1, "name": "d",
+  "base": {"n": 100, "e": 0.9, "beta0": 0, "collisions": 400, "discard": 100},
+  "grid": {"phi": [0.01, 0.3], "mu": [0.1, 1]}, "seed": 3}
+"#,
+        );
+        let out = dir.ok(&["plan", "d.json"]);
+        let line = out.stdout.lines().nth(1).unwrap_or_default();
+        assert!(
+            line.starts_with("left to run: 4 jobs, 8.00e4 collisions, about ")
+                && line.contains(" collisions/s measured on 2 calibration runs, one per φ"),
+            "{out}"
+        );
+    }
+
+    #[test]
     fn sweeps_share_the_jobs_of_their_common_points() {
         let dir = Dir::new("plan-shared");
         dir.write("a.json", &grid("a", 100, 400, "0.1, \"inf\"", 1));
