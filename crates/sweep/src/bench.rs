@@ -192,6 +192,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         }
     }
     steps.finish();
+    let peak = peak_resident_bytes();
     eprintln!(
         "{:<10} {:>8} {:>12} {:>12} {:>8} {:>8} {:>8} {:>8} {:>7} {:>6} {:>13}",
         "scene",
@@ -233,6 +234,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                 "epochs": per(c1.epochs, c0.epochs),
             },
             "bytes_per_particle": bytes,
+            "process_peak_bytes": peak,
             "comoving_cells": moving,
             "cells_per_side": c.engine.cells_per_side(),
         });
@@ -252,5 +254,30 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         );
         println!("{row}");
     }
+    if let Some(peak) = peak {
+        // The engine's own count (B/part) is what it holds while it runs; the process also
+        // held the initial states while building them, and copies for the statistics.
+        let per = match cases.as_slice() {
+            [one] => format!(
+                ", {:.0} bytes per particle (of which the engine holds {:.0} while it runs)",
+                peak as f64 / one.n as f64,
+                one.engine.memory_bytes() as f64 / one.n as f64
+            ),
+            _ => String::new(),
+        };
+        eprintln!(
+            "peak resident memory of this process, all scenes and N together: {:.0} MB{per}",
+            peak as f64 / 1048576.0
+        );
+    }
     Ok(())
+}
+
+/// The process's peak resident memory (`VmHWM` of `/proc/self/status`), where the system
+/// tells it (Linux).
+fn peak_resident_bytes() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
 }

@@ -86,7 +86,23 @@ fn reports_medians_of_its_rounds_and_the_crossings_of_kinetic_theory() {
             (got / theory - 1.0).abs() < 0.04,
             "{scene}: {got} crossings per collision, kinetic theory {theory}"
         );
+        // The process held both engines at once, and more (the program, the initial states).
+        if cfg!(target_os = "linux") {
+            let peak = f("process_peak_bytes");
+            let engines: f64 = rows
+                .iter()
+                .map(|r| r["bytes_per_particle"].as_f64().unwrap() * 1000.0)
+                .sum();
+            assert!(
+                peak > engines && peak < 1e9,
+                "peak {peak} bytes, engines {engines}"
+            );
+        }
     }
+    assert!(
+        !cfg!(target_os = "linux") || err.contains("peak resident memory of this process"),
+        "{err}"
+    );
 }
 
 #[test]
