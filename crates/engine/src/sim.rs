@@ -55,8 +55,8 @@ pub const COMOVING_FROM_CELLS: usize = 36;
 /// spans [`COMOVING_FROM_CELLS`] cells of a quarter of the mean free path (at least a
 /// diameter wide). At φ ≥ 0.01 with the automatic width that is `m ≥ 36`.
 fn comoving_by_default(scene: &Scene, m: usize) -> bool {
-    let tuned_width = (0.25 * enskog_mean_free_path(scene.phi)).max(1.0);
-    scene.box_length() / tuned_width >= COMOVING_FROM_CELLS as f64 && m >= COMOVING_MIN_CELLS
+    scene.box_length() / quarter_path_width(scene.phi) >= COMOVING_FROM_CELLS as f64
+        && m >= COMOVING_MIN_CELLS
 }
 
 /// Which neighbour grid an engine uses under shear.
@@ -210,11 +210,29 @@ const CELL_TUNED_PHI: f64 = 0.01;
 /// quarter of the former would put ~50 spheres in a cell at φ = 0.001, and every scan would
 /// try them all.
 pub fn auto_cell_size(phi: f64) -> f64 {
-    let quarter = 0.25 * enskog_mean_free_path(phi);
     // The same mean occupancy `n w³` as at the tuned density (exactly its width there).
-    let same_occupancy =
-        0.25 * enskog_mean_free_path(CELL_TUNED_PHI) * (CELL_TUNED_PHI / phi).cbrt();
-    quarter.min(same_occupancy).max(1.0)
+    let same_occupancy = quarter_path_width(CELL_TUNED_PHI) * (CELL_TUNED_PHI / phi).cbrt();
+    quarter_path_width(phi).min(same_occupancy.max(1.0))
+}
+
+/// A quarter of the mean free path, and never below the diameter: the cell width tuned at
+/// `CELL_TUNED_PHI`, and the unit in which [`COMOVING_FROM_CELLS`] counts.
+fn quarter_path_width(phi: f64) -> f64 {
+    (0.25 * enskog_mean_free_path(phi)).max(1.0)
+}
+
+/// Keeps in `best` the earlier of it and `candidate` (time, sphere, its stamp); of two at the
+/// same time the one already kept stays. A full scan (`full`) starts from no collision, and its
+/// first hits keep improving on each other: whether one does is a coin toss for a branch, so
+/// it takes a select. A face scan starts from the sphere's earliest collision so far, which
+/// its few candidates seldom beat: a branch.
+#[inline(always)]
+fn keep_earliest(best: &mut (f64, u32, u32), candidate: (f64, u32, u32), full: bool) {
+    if full {
+        *best = std::hint::select_unpredictable(candidate.0 < best.0, candidate, *best);
+    } else if candidate.0 < best.0 {
+        *best = candidate;
+    }
 }
 
 impl Engine {
@@ -920,22 +938,14 @@ impl Engine {
         // found stays.
         for (t, (p, k)) in tau.into_iter().zip([(a.0, ka), (b.0, kb)]) {
             let t = if p == i { f64::INFINITY } else { now + t };
-            if full {
-                // A full scan starts from no collision, and its first hits keep improving on
-                // each other: whether one does is a coin toss for a branch.
-                *best = std::hint::select_unpredictable(t < best.0, (t, p, k.stamp), *best);
-            } else if t < best.0 {
-                // A face scan starts from the sphere's earliest collision so far, which its
-                // few candidates seldom beat.
-                *best = (t, p, k.stamp);
-            }
+            keep_earliest(best, (t, p, k.stamp), full);
         }
     }
 
     /// Keeps in `best` the earlier of its collision and that of i with p (through the image
     /// `shift`, `svx`). Of two at the same time the first found stays, so a scan visits its
     /// cells and spheres in a fixed order. With `full` (a full scan) the earlier is kept with
-    /// a select rather than a branch, as in [`Engine::try_pair2`].
+    /// a select rather than a branch ([`keep_earliest`]).
     #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
     #[inline(always)]
     fn try_pair<const NEAREST_X: bool>(
@@ -965,12 +975,7 @@ impl Engine {
         }
         let dv = [kp.v[0] + svx - vi[0], kp.v[1] - vi[1], kp.v[2] - vi[2]];
         let t = now + pair_time_or_inf(dr, dv);
-        if full {
-            // As in `try_pair2`.
-            *best = std::hint::select_unpredictable(t < best.0, (t, p, kp.stamp), *best);
-        } else if t < best.0 {
-            *best = (t, p, kp.stamp);
-        }
+        keep_earliest(best, (t, p, kp.stamp), full);
     }
 
     /// An x separation taken to its nearest periodic image (co-moving cells: the windows span
