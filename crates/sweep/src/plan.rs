@@ -263,75 +263,58 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
     let jobs = plural(left.len() as u64, "job");
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let parallel = cores.min(left.len());
-    // The speed of every job left, collisions per second of one worker.
-    let (job_speeds, speed, note): (Vec<f64>, String, _) = match cost::from_done(&store.jobs(None)?)
-    {
-        Some(speed) => (
-            vec![speed.collisions_per_s; left.len()],
-            format!(
-                "at {} collisions/s {}",
-                fmt_count(speed.collisions_per_s),
-                speed.source
-            ),
-            None,
-        ),
-        None => {
-            // One calibration per density: the speed changes tenfold from φ = 0.001 to 0.3.
-            let mut calibrated: Vec<(f64, cost::Speed)> = Vec::new();
-            for (scene, _) in &left {
-                if calibrated.iter().any(|(phi, _)| *phi == scene.phi) {
-                    continue;
+    // Speeds of one worker: that of the done jobs for every job (`None`), or one calibration
+    // run per density, since the speed changes tenfold from φ = 0.001 to 0.3.
+    let (speeds, note): (Vec<(Option<f64>, cost::Speed)>, _) =
+        match cost::from_done(&store.jobs(None)?) {
+            Some(speed) => (vec![(None, speed)], None),
+            None => {
+                let mut speeds = Vec::new();
+                for (scene, _) in &left {
+                    if speeds.iter().any(|(phi, _)| *phi == Some(scene.phi)) {
+                        continue;
+                    }
+                    let Some(speed) = cost::calibrate(scene) else {
+                        writeln!(
+                            std::io::stdout(),
+                            "left to run: {jobs}, {} collisions (speed unknown: the calibration \
+                             run of {} failed)",
+                            fmt_count(work),
+                            label(scene)
+                        )?;
+                        return Ok(());
+                    };
+                    speeds.push((Some(scene.phi), speed));
                 }
-                let Some(speed) = cost::calibrate(scene) else {
-                    writeln!(
-                        std::io::stdout(),
-                        "left to run: {jobs}, {} collisions (speed unknown: the calibration run \
-                         of {} failed)",
-                        fmt_count(work),
-                        label(scene)
-                    )?;
-                    return Ok(());
-                };
-                calibrated.push((scene.phi, speed));
+                let largest = left.iter().map(|(s, _)| s.n).max().unwrap_or(0);
+                (speeds, cost::size_note(largest))
             }
-            let speed_of = |phi: f64| {
-                calibrated
-                    .iter()
-                    .find(|(p, _)| *p == phi)
-                    .map_or(f64::NAN, |(_, s)| s.collisions_per_s)
-            };
-            let job_speeds = left.iter().map(|(s, _)| speed_of(s.phi)).collect();
-            let speed = match calibrated.as_slice() {
-                [(_, one)] => {
-                    format!(
-                        "at {} collisions/s {}",
-                        fmt_count(one.collisions_per_s),
-                        one.source
-                    )
-                }
-                many => {
-                    let (lo, hi) = many
-                        .iter()
-                        .fold((f64::INFINITY, 0.0f64), |(lo, hi), (_, s)| {
-                            (lo.min(s.collisions_per_s), hi.max(s.collisions_per_s))
-                        });
-                    format!(
-                        "at {} to {} collisions/s measured on {} calibration runs, one per φ",
-                        fmt_count(lo),
-                        fmt_count(hi),
-                        many.len()
-                    )
-                }
-            };
-            let largest = left.iter().map(|(s, _)| s.n).max().unwrap_or(0);
-            (job_speeds, speed, cost::size_note(largest))
+        };
+    let speed_of = |scene: &Scene| {
+        speeds
+            .iter()
+            .find(|(phi, _)| phi.is_none_or(|p| p == scene.phi))
+            .map_or(f64::NAN, |(_, s)| s.collisions_per_s)
+    };
+    let speed = match speeds.as_slice() {
+        [(_, one)] => format!(
+            "at {} collisions/s {}",
+            fmt_count(one.collisions_per_s),
+            one.source
+        ),
+        many => {
+            let rates = many.iter().map(|(_, s)| s.collisions_per_s);
+            let lo = rates.clone().fold(f64::INFINITY, f64::min);
+            let hi = rates.fold(0.0, f64::max);
+            format!(
+                "at {} to {} collisions/s measured on {} calibration runs, one per φ",
+                fmt_count(lo),
+                fmt_count(hi),
+                many.len()
+            )
         }
     };
-    let times: Vec<f64> = left
-        .iter()
-        .zip(&job_speeds)
-        .map(|((_, w), v)| w / v)
-        .collect();
+    let times: Vec<f64> = left.iter().map(|(s, w)| w / speed_of(s)).collect();
     let cpu: f64 = times.iter().sum();
     // On `parallel` workers the sweep takes at least its share of each and its longest job.
     let wall = times.iter().fold(cpu / parallel as f64, |a, &t| a.max(t));
