@@ -52,6 +52,10 @@ fn reports_medians_of_its_rounds_and_the_crossings_of_kinetic_theory() {
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
     assert_eq!(rows.len(), 2, "{out}");
+    let engines: f64 = rows
+        .iter()
+        .map(|r| r["bytes_per_particle"].as_f64().unwrap() * 1000.0)
+        .sum();
     for (row, (scene, phi)) in rows.iter().zip([("elastic", 0.01), ("dense", 0.3)]) {
         assert_eq!(row["scene"], scene);
         assert_eq!(row["rounds"], 3);
@@ -89,10 +93,6 @@ fn reports_medians_of_its_rounds_and_the_crossings_of_kinetic_theory() {
         // The process held both engines at once, and more (the program, the initial states).
         if cfg!(target_os = "linux") {
             let peak = f("process_peak_bytes");
-            let engines: f64 = rows
-                .iter()
-                .map(|r| r["bytes_per_particle"].as_f64().unwrap() * 1000.0)
-                .sum();
             assert!(
                 peak > engines && peak < 1e9,
                 "peak {peak} bytes, engines {engines}"
