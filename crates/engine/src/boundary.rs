@@ -16,10 +16,13 @@
 //! box (the lab frame), only the y faces slide: the integer `epoch` counts how many cell widths
 //! `w` the offset has advanced. With cells that move with the mean flow (the co-moving frame:
 //! row `cy` of cells moves at `u_x` of its centre, `(cy + ½ − M/2) γ w`), every pair of
-//! adjacent rows slides by `D(t) = δ_total(t)/M`, the sheared face included, and `epoch` counts
-//! how many cell widths `D` has passed, that is how many box lengths the unwrapped offset
-//! `δ_total` has passed. Either way `epoch` is changed only by the engine's epoch events, never
-//! recomputed from `δ`, so that the neighbour windows and the events agree exactly.
+//! adjacent rows slides by `D(t) = δ_total(t)/M`, the sheared face included. A sphere reaches
+//! `d` beyond its cell, `ρ = d/w ≤ 1` cell widths (the reach), so a column of the row above
+//! comes within reach of a column of this row when `D/w + ρ` passes an integer: `epoch` counts
+//! those, `epoch = ⌊δ_total/L + ρ⌋`, and the fraction `F = δ_total/L + ρ − epoch` says which of
+//! the columns in reach are still there ([`Slide`]). Either way `epoch` is changed only by the
+//! engine's epoch events, never recomputed from `δ`, so that the neighbour windows and the
+//! events agree exactly.
 
 use serde::{Deserialize, Serialize};
 
@@ -29,6 +32,19 @@ use crate::vec3::V3;
 /// cell then never reach the same column twice, and the nearest x image of a pair in them is
 /// unique (they span less than `L/2`). Smaller grids keep their cells fixed in the box.
 pub const COMOVING_MIN_CELLS: usize = 7;
+
+/// How far a row of cells has slid against the row below it, as the neighbour windows need it
+/// (see `cells.rs`): the row above is seen from column `cx` through columns
+/// `cx − k − 1 … cx − k + near`, the row below through `cx + k − near … cx + k + 1` (mod M).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Slide {
+    /// Columns slid: `epoch mod M` (co-moving), or one more than `k()`, the cells the sheared
+    /// face has passed (lab frame, `1 ≤ k ≤ M`).
+    pub k: usize,
+    /// Columns in reach on the near side: 2 in the lab frame and for cells of one diameter;
+    /// 0, 1 or 2 in the co-moving frame, by the fraction of a column slid.
+    pub near: usize,
+}
 
 /// Lees–Edwards state: box edge, shear, and the image offset.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -43,8 +59,15 @@ pub struct Boundary {
     /// Offset at clock time 0 (since the last rebase), in `[0, L)` right after a rebase.
     delta0: f64,
     /// Lab frame: cell widths the offset has passed, `epoch · w ≤ δ(t) < (epoch + 1) w`.
-    /// Co-moving frame: box lengths, `epoch · L ≤ δ_total(t) < (epoch + 1) L`.
+    /// Co-moving frame: `epoch ≤ δ_total(t)/L + reach < epoch + 1`.
     epoch: u64,
+    /// Co-moving frame: how far a sphere reaches beyond its cell, in cell widths, `d/w` with a
+    /// margin for rounding, at most 1 (see the module documentation). 1 in the lab frame.
+    reach: f64,
+    /// `epoch mod M`, and the box lengths `δ_eff` takes off the offset (`⌊epoch/M⌋` in the lab
+    /// frame, `epoch` co-moving): kept with `epoch`, so that the event loop never divides.
+    k: usize,
+    wraps: f64,
     /// Cells move with the mean flow (see the module documentation).
     comoving: bool,
     /// `1/L`, for wraps without a division.
@@ -66,6 +89,9 @@ impl Boundary {
             m,
             delta0: 0.0,
             epoch: 0,
+            reach: 1.0,
+            k: 0,
+            wraps: 0.0,
             comoving: false,
             inv_l: 1.0 / l,
         }
@@ -78,26 +104,32 @@ impl Boundary {
             gamma != 0.0 && m >= COMOVING_MIN_CELLS,
             "co-moving cells need shear and m ≥ {COMOVING_MIN_CELLS}"
         );
-        Boundary {
+        let lab = Boundary::new(l, gamma, m);
+        // The diameter is 1. The margin (10^-6 of a cell) is far above the rounding of
+        // positions and times, so a sphere a rounding error outside its cell is still seen.
+        let reach = (1.0 / lab.w + 1e-6).min(1.0);
+        let mut b = Boundary {
             comoving: true,
-            ..Boundary::new(l, gamma, m)
-        }
+            reach,
+            ..lab
+        };
+        // `⌊δ_total/L + reach⌋` at δ_total = 0.
+        b.set_epoch(reach.floor() as u64);
+        b
+    }
+
+    /// Sets the epoch count and what follows from it.
+    fn set_epoch(&mut self, epoch: u64) {
+        let m = self.m as u64;
+        self.epoch = epoch;
+        self.k = (epoch % m) as usize;
+        self.wraps = if self.comoving { epoch } else { epoch / m } as f64;
     }
 
     /// True when the cells move with the mean flow.
     #[inline(always)]
     pub fn comoving(&self) -> bool {
         self.comoving
-    }
-
-    /// What one epoch is worth of the unwrapped offset: `w` in the lab frame, `L` co-moving.
-    #[inline(always)]
-    fn epoch_unit(&self) -> f64 {
-        if self.comoving {
-            self.l
-        } else {
-            self.w
-        }
     }
 
     /// The x offset of row `cy` of co-moving cells at time `t`, in `[0, L)`: its column `cx`
@@ -113,6 +145,14 @@ impl Boundary {
         let m = self.m as f64;
         let a = cy as f64 + 0.5 - 0.5 * m;
         a * (self.delta0 + self.gl * t) / m
+    }
+
+    /// The nearest periodic image of an x separation `d` (`|d| < 8L`), without a branch:
+    /// `d − L ⌊d/L + ½⌋`, the floor by truncation of a positive number.
+    #[inline(always)]
+    pub fn nearest_x(&self, d: f64) -> f64 {
+        let n = (d * self.inv_l + 8.5) as i64 - 8;
+        d - n as f64 * self.l
     }
 
     /// `x` modulo L, in `[0, L)`, without the library remainder (or a division).
@@ -151,34 +191,60 @@ impl Boundary {
     /// The cell shift `k = epoch mod M` of the cells across the y faces.
     #[inline(always)]
     pub fn k(&self) -> usize {
-        (self.epoch % self.m as u64) as usize
+        self.k
+    }
+
+    /// How far a row has slid against the row below at time `t`, for the neighbour windows.
+    /// Lab frame: the four columns across the sheared face, as `k()` gives them. Co-moving:
+    /// the columns in reach, which the fraction `F = δ_total/L + reach − epoch` of a column
+    /// slid since the last epoch sets. The row above, slid by `D = (epoch + F − reach) w`,
+    /// holds the columns `x'` of `|gap| < reach` from `cx`, that is
+    /// `cx − epoch − 1 ≤ x' < cx − epoch + 1 + 2·reach − F`: `near = [F < 2 reach] + [F < 2
+    /// reach − 1]` (2 for cells of one diameter, and 1 or 0 for wide cells once the near
+    /// columns have slid out of reach; they never come back).
+    #[inline(always)]
+    pub fn slide(&self, t: f64) -> Slide {
+        if !self.comoving {
+            // Not reduced mod M: the unwrapped columns give the image (`qx`) through which
+            // the lab frame's walks see the cells across the face.
+            return Slide {
+                k: self.k() + 1,
+                near: 2,
+            };
+        }
+        let f = self.delta_eff(t) * self.inv_l + self.reach;
+        let two = 2.0 * self.reach;
+        Slide {
+            k: self.k(),
+            near: usize::from(f < two) + usize::from(f < two - 1.0),
+        }
     }
 
     /// The offset at time `t`, reduced by the whole box lengths the epoch count has passed, so
-    /// that `k w ≤ δ_eff(t) ≤ (k + 1) w` (lab frame) or `0 ≤ δ_eff(t) ≤ L` (co-moving) up to
-    /// rounding.
+    /// that `k w ≤ δ_eff(t) ≤ (k + 1) w` (lab frame) or `−reach L ≤ δ_eff(t) ≤ (1 − reach) L`
+    /// (co-moving) up to rounding.
     #[inline(always)]
     pub fn delta_eff(&self, t: f64) -> f64 {
-        let wraps = if self.comoving {
-            self.epoch as f64
-        } else {
-            (self.epoch / self.m as u64) as f64
-        };
-        self.delta0 + self.gl * t - wraps * self.l
+        self.delta0 + self.gl * t - self.wraps * self.l
     }
 
     /// Time of the next epoch event, when the offset reaches the next multiple of `w` (lab
-    /// frame) or of `L` (co-moving).
+    /// frame), or `δ_total/L + reach` the next integer (co-moving).
     pub fn next_epoch_time(&self) -> f64 {
         if !self.sheared() {
             return f64::INFINITY;
         }
-        ((self.epoch + 1) as f64 * self.epoch_unit() - self.delta0) / self.gl
+        let next = if self.comoving {
+            ((self.epoch + 1) as f64 - self.reach) * self.l
+        } else {
+            (self.epoch + 1) as f64 * self.w
+        };
+        (next - self.delta0) / self.gl
     }
 
     /// Advances the epoch count by one (at an epoch event).
     pub fn advance_epoch(&mut self) {
-        self.epoch += 1;
+        self.set_epoch(self.epoch + 1);
     }
 
     /// Wraps a sphere at time `t` that leaves through a y face in direction `dir` (+1 top, −1
@@ -224,7 +290,7 @@ impl Boundary {
     }
 
     /// Moves the clock origin to `t`: afterwards time `t` is time 0. Keeps `δ0` in `[0, L)`
-    /// (lab frame) or in `[0, 2ML)` (co-moving: the row offsets `(cy + ½ − M/2) δ_total / M`
+    /// (lab frame) or in `[−L, 2ML)` (co-moving: the row offsets `(cy + ½ − M/2) δ_total / M`
     /// repeat, modulo L, when `δ_total` grows by `2ML`), and the epoch count consistent with it.
     pub fn rebase(&mut self, t: f64) {
         let m = self.m as u64;
@@ -236,7 +302,7 @@ impl Boundary {
         };
         let wraps = self.epoch / period;
         self.delta0 = self.delta0 + self.gl * t - (wraps * lengths) as f64 * self.l;
-        self.epoch -= wraps * period;
+        self.set_epoch(self.epoch - wraps * period);
     }
 
     /// Imposed streamwise velocity `u_x(y) = γ (y − L/2)`.

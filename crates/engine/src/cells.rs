@@ -5,7 +5,8 @@
 //! face: there the image row slides by `δ(t)`, and while the offset lies in
 //! `[k w, (k+1) w)` (`k` = [`Boundary::k`]) a cell `cx` of the top row faces the four bottom
 //! cells `cx − k − 2 … cx − k + 1`, and a cell of the bottom row the four top cells
-//! `cx + k − 1 … cx + k + 2`. Each neighbour cell is visited together with the image shift
+//! `cx + k − 1 … cx + k + 2`. Cells that move with the flow slide against each other at every
+//! row, and see only the columns in reach ([`Slide`]): two to four. Each neighbour cell is visited together with the image shift
 //! (position and `v_x`) that brings its spheres next to the centre cell, so small grids
 //! (`M < 4`) simply visit the same cell through several images.
 //!
@@ -13,7 +14,7 @@
 //! when a sphere moves into an adjacent cell, and [`Scan::EpochColumn`] only the bottom column
 //! that slides into a top cell's window when `k` grows by one.
 
-use crate::boundary::Boundary;
+use crate::boundary::{Boundary, Slide};
 use crate::vec3::V3;
 
 /// Most cells per side (coordinates are packed in 10 bits).
@@ -37,13 +38,6 @@ pub enum Scan {
     /// The column across the top face that entered the window when `k` increased (co-moving
     /// cells: the column of the row above, for every row).
     EpochColumn,
-    /// Co-moving cells: the three cells (all z) of column `cx` in row `cy + dy`.
-    Column {
-        /// Row offset ±1.
-        dy: i8,
-        /// Column in that row.
-        cx: u32,
-    },
 }
 
 /// The linear offsets of the cells a fast scan visits, by their number (so that the walks
@@ -341,9 +335,9 @@ impl Cells {
     /// of [`Cells::comoving_plan`]), `NONE` for an empty cell: for asking early for their
     /// memory.
     #[inline(always)]
-    pub fn heads_comoving(&self, c: [usize; 3], scan: Scan, k: usize, mut f: impl FnMut(u32)) {
+    pub fn heads_comoving(&self, c: [usize; 3], scan: Scan, s: Slide, mut f: impl FnMut(u32)) {
         let m = self.m;
-        let plan = self.comoving_plan(c, scan, k);
+        let plan = self.comoving_plan(c, scan, s);
         for span in &plan.rows[..plan.n_rows] {
             let ny = self.step(c[1], span.dy).0;
             for dz in plan.dz.0..=plan.dz.1 {
@@ -361,16 +355,16 @@ impl Cells {
     }
 
     /// The cell a co-moving crossing out of `c` along `dim` in direction `dir` enters, for
-    /// the look-ahead: along y the column is a guess (one of the two the move can give, see
-    /// `Engine::cross_comoving`), which the hints tolerate.
+    /// the look-ahead: along y the column is a guess (the middle one of the three the move
+    /// can give, see `Engine::cross_comoving`), which the hints tolerate.
     #[inline(always)]
-    pub fn comoving_next(&self, c: [usize; 3], dim: usize, dir: i8, k: usize) -> [usize; 3] {
+    pub fn comoving_next(&self, c: [usize; 3], dim: usize, dir: i8, s: Slide) -> [usize; 3] {
         let m = self.m as isize;
         let mut n = c;
         n[dim] = wrap(c[dim] as isize + isize::from(dir), m).0 as usize;
         if dim == 1 {
-            let k = k as isize;
-            let shift = if dir > 0 { -k - 1 } else { k };
+            let k = s.k as isize;
+            let shift = if dir > 0 { -k } else { k };
             n[0] = wrap(c[0] as isize + shift, m).0 as usize;
         }
         n
@@ -426,7 +420,7 @@ impl Cells {
             Scan::Face { dim, dir } => {
                 Some(Offsets::Face(&self.face_offsets[dim][usize::from(dir > 0)]))
             }
-            Scan::EpochColumn | Scan::Column { .. } => None,
+            Scan::EpochColumn => None,
         }
     }
 
@@ -443,7 +437,7 @@ impl Cells {
         let offsets = match scan {
             Scan::Full => Offsets::Full(&self.padded_full),
             Scan::Face { dim, dir } => Offsets::Face(&self.padded_face[dim][usize::from(dir > 0)]),
-            Scan::EpochColumn | Scan::Column { .. } => return None,
+            Scan::EpochColumn => return None,
         };
         if sheared && (c[1] == 0 || c[1] + 1 == self.m) {
             return None;
@@ -485,7 +479,7 @@ impl Cells {
                 Offsets::Face6(&self.padded_face_sheared[s][dim / 2][usize::from(dir > 0)]),
                 side,
             ),
-            Scan::EpochColumn | Scan::Column { .. } => return None,
+            Scan::EpochColumn => return None,
         };
         let pm = self.m + 2;
         let base = ((c[2] + 1) * pm + c[1] + 1) * pm + c[0] + 1;
@@ -493,10 +487,10 @@ impl Cells {
     }
 
     /// The columns `(lo, hi)` (unwrapped) of the row across a sheared face that `scan` visits
-    /// from column `cx`, for the window shift `k` (`side` as in [`Cells::sheared_row_offsets`]).
+    /// from column `cx`, for the slide `s` (`side` as in [`Cells::sheared_row_offsets`]).
     #[inline(always)]
-    pub fn sheared_window(&self, cx: usize, k: usize, side: i8, scan: Scan) -> (isize, isize) {
-        window(cx as isize, k as isize, side as isize, scan)
+    pub fn sheared_window(&self, cx: usize, s: Slide, side: i8, scan: Scan) -> (isize, isize) {
+        window(cx as isize, s, side as isize, scan)
     }
 
     /// `(c mod m, c div m)` for `−3m < c < 3m`, without a division.
@@ -557,7 +551,7 @@ impl Cells {
         let m = self.m as isize;
         let l = self.l;
         let sheared = bnd.sheared();
-        let k = bnd.k() as isize;
+        let slide = bnd.slide(t);
         let (cx, cy, cz) = (c[0] as isize, c[1] as isize, c[2] as isize);
         let (dy_lo, dy_hi) = match scan {
             Scan::Face { dim: 1, dir } => (dir as isize, dir as isize),
@@ -577,7 +571,7 @@ impl Cells {
             if scan == Scan::EpochColumn && le != 1 {
                 continue;
             }
-            let (x_lo, x_hi) = window(cx, k, le, scan);
+            let (x_lo, x_hi) = window(cx, slide, le, scan);
             let (sx0, svx) = if le != 0 {
                 if delta.is_nan() {
                     delta = bnd.delta_eff(t);
@@ -603,26 +597,25 @@ impl Cells {
 
 impl Cells {
     /// Co-moving cells (see `boundary.rs`): the rows, planes and columns a scan of `scan`
-    /// around cell `c` visits, for the window shift `k`. Cell `(cx, cy, cz)` is column `cx` of
-    /// row `cy`'s own frame. Row `cy ± 1` slides by `±D = ±(k + f) w` against row `cy`, so the
-    /// neighbours of `c` there are the four columns `cx − k − 2 … cx − k + 1` above and
-    /// `cx + k − 1 … cx + k + 2` below, for every row, the sheared face included. The caller
-    /// adds the y and z images and, across the sheared face, the Lees–Edwards offset and
-    /// velocity; pairs take their nearest x image (the windows span less than `L/2` when
-    /// `M ≥ 7`).
+    /// around cell `c` visits, for the slide `s`. Cell `(cx, cy, cz)` is column `cx` of row
+    /// `cy`'s own frame. Row `cy ± 1` slides by `±D` against row `cy`, so the neighbours of `c`
+    /// there are the columns in reach, `cx − k − 1 … cx − k + near` above and
+    /// `cx + k − near … cx + k + 1` below ([`Slide`]), for every row, the sheared face
+    /// included. The caller adds the y and z images and, across the sheared face, the
+    /// Lees–Edwards offset and velocity; pairs take their nearest x image (the windows span
+    /// less than `L/2` when `M ≥ 7`).
     ///
     /// [`Scan::Face`] along x visits the column that entered each of the three rows' windows,
     /// along z the next plane of all three windows, and along y the window of the row beyond
-    /// (the caller adds, with [`Scan::Column`], the one column of the row left behind that the
-    /// move brought into view).
+    /// (the caller adds, with [`ComovingPlan::push_run`], the columns of the row left behind
+    /// and of the new row that the move brought into view).
     #[inline(always)]
-    pub fn comoving_plan(&self, c: [usize; 3], scan: Scan, k: usize) -> ComovingPlan {
+    pub fn comoving_plan(&self, c: [usize; 3], scan: Scan, s: Slide) -> ComovingPlan {
         let m = self.m as isize;
-        let (cx, k) = (c[0] as isize, k as isize);
+        let cx = c[0] as isize;
         let (dy_lo, dy_hi) = match scan {
             Scan::Face { dim: 1, dir } => (dir, dir),
             Scan::EpochColumn => (1, 1),
-            Scan::Column { dy, .. } => (dy, dy),
             _ => (-1, 1),
         };
         let dz = match scan {
@@ -634,22 +627,21 @@ impl Cells {
                 dy: 0,
                 x0: 0,
                 nx: 0,
-            }; 3],
+            }; MAX_RUNS],
             n_rows: 0,
             dz,
         };
         for dy in dy_lo..=dy_hi {
-            let (x_lo, x_hi) = window(cx, k, dy as isize, scan);
-            plan.rows[plan.n_rows] = RowSpan {
-                dy,
-                x0: wrap(x_lo, m).0 as u32,
-                nx: (x_hi - x_lo + 1) as u8,
-            };
-            plan.n_rows += 1;
+            let (x_lo, x_hi) = window(cx, s, dy as isize, scan);
+            plan.push_run(dy, x_lo, x_hi, m);
         }
         plan
     }
 }
+
+/// Most runs of columns in a co-moving scan: the three rows of a full scan, or after a move in
+/// y the row beyond and a run on either side in the row left behind and in the new row.
+pub const MAX_RUNS: usize = 5;
 
 /// One row of a co-moving scan: its offset, first column (in `[0, M)`, wrapping on), and number
 /// of columns.
@@ -663,32 +655,49 @@ pub struct RowSpan {
     pub nx: u8,
 }
 
-/// What a co-moving scan visits: rows with their columns, and the range of planes.
+/// What a co-moving scan visits: runs of columns in rows, and the range of planes.
 #[derive(Clone, Copy, Debug)]
 pub struct ComovingPlan {
-    /// The rows, `n_rows` of them.
-    pub rows: [RowSpan; 3],
-    /// Rows in use.
+    /// The runs, `n_rows` of them.
+    pub rows: [RowSpan; MAX_RUNS],
+    /// Runs in use.
     pub n_rows: usize,
     /// First and last plane offset.
     pub dz: (i8, i8),
 }
 
+impl ComovingPlan {
+    /// Adds the columns `lo … hi` (unwrapped, wrapped here into `[0, m)`) of row offset `dy`;
+    /// nothing when `hi < lo`.
+    #[inline(always)]
+    pub fn push_run(&mut self, dy: i8, lo: isize, hi: isize, m: isize) {
+        if lo <= hi {
+            self.rows[self.n_rows] = RowSpan {
+                dy,
+                x0: wrap(lo, m).0 as u32,
+                nx: (hi - lo + 1) as u8,
+            };
+            self.n_rows += 1;
+        }
+    }
+}
+
 /// The first and last column (unwrapped) that `scan` visits, from a cell in column `cx`, in a
 /// row that is slid against it by `side` (0: not slid, +1: the row above a sliding boundary,
-/// shifted by `k`, −1: the row below): three columns, or four across a sliding boundary, and of
-/// those only the one entered by an x move, the epoch column, or the column asked for.
+/// −1: the row below): three columns, or those in reach across a sliding boundary
+/// ([`Slide`]: four in the lab frame), and of those only the one entered by an x move or the
+/// epoch column.
 #[inline(always)]
-fn window(cx: isize, k: isize, side: isize, scan: Scan) -> (isize, isize) {
+fn window(cx: isize, s: Slide, side: isize, scan: Scan) -> (isize, isize) {
+    let (k, near) = (s.k as isize, s.near as isize);
     let (lo, hi) = match side {
         0 => (cx - 1, cx + 1),
-        1 => (cx - k - 2, cx - k + 1),
-        _ => (cx + k - 1, cx + k + 2),
+        1 => (cx - k - 1, cx - k + near),
+        _ => (cx + k - near, cx + k + 1),
     };
     match scan {
         Scan::Face { dim: 0, dir } if dir > 0 => (hi, hi),
         Scan::Face { dim: 0, .. } | Scan::EpochColumn => (lo, lo),
-        Scan::Column { cx: col, .. } => (col as isize, col as isize),
         _ => (lo, hi),
     }
 }
@@ -774,10 +783,10 @@ mod tests {
     }
 
     /// The co-moving hints name the cells of the windows: rows slid by `k` columns against
-    /// each other, row `y + 1` seen through columns `x − k − 2 … x − k + 1` and row `y − 1`
-    /// through `x + k − 1 … x + k + 2`; a face scan visits the column, plane or row it brings
-    /// into view. And the guessed column after a crossing in y is one of the two the move
-    /// can give.
+    /// each other, row `y + 1` seen through columns `x − k − 1 … x − k + near` and row `y − 1`
+    /// through `x + k − near … x + k + 1`; a face scan visits the column, plane or row it
+    /// brings into view. And the guessed column after a crossing in y is the middle one of the
+    /// three the move can give.
     #[test]
     fn comoving_hints_name_the_cells_of_the_windows() {
         let m = 9;
@@ -788,15 +797,16 @@ mod tests {
         }
         let md = |x: isize| x.rem_euclid(m as isize) as usize;
         let cell = |x: isize, y: isize, z: isize| ((md(z) * m + md(y)) * m + md(x)) as u32;
-        for k in [0, 1, 4, 8] {
+        for (k, near) in [(0, 2), (1, 0), (4, 1), (8, 2), (3, 0)] {
+            let slide = Slide { k, near };
             for c in [[0, 0, 0], [4, 4, 4], [8, 3, 7], [2, 8, 1]] {
                 let [x, y, z] = c.map(|v| v as isize);
-                let k = k as isize;
+                let (k, near) = (k as isize, near as isize);
                 // Columns of the window in row offset dy, and the planes and rows scanned.
                 let columns = |dy: isize| match dy {
                     0 => (x - 1, x + 1),
-                    1 => (x - k - 2, x - k + 1),
-                    _ => (x + k - 1, x + k + 2),
+                    1 => (x - k - 1, x - k + near),
+                    _ => (x + k - near, x + k + 1),
                 };
                 let expect = |scan: Scan| {
                     let mut v = Vec::new();
@@ -826,16 +836,16 @@ mod tests {
                 }
                 for scan in scans {
                     let mut got = Vec::new();
-                    cells.heads_comoving(c, scan, k as usize, |h| got.push(h));
+                    cells.heads_comoving(c, scan, slide, |h| got.push(h));
                     got.sort_unstable();
-                    assert_eq!(got, expect(scan), "k {k} {c:?} {scan:?}");
+                    assert_eq!(got, expect(scan), "{slide:?} {c:?} {scan:?}");
                 }
-                // Up, the new column is x − k − 1 or x − k; down, x + k or x + k + 1.
-                let up = cells.comoving_next(c, 1, 1, k as usize);
-                assert_eq!(up, [md(x - k - 1), md(y + 1), c[2]]);
-                let down = cells.comoving_next(c, 1, -1, k as usize);
+                // Up, the new column is x − k − 1, x − k or x − k + 1; down, x + k ± 1 or x + k.
+                let up = cells.comoving_next(c, 1, 1, slide);
+                assert_eq!(up, [md(x - k), md(y + 1), c[2]]);
+                let down = cells.comoving_next(c, 1, -1, slide);
                 assert_eq!(down, [md(x + k), md(y - 1), c[2]]);
-                let ahead = cells.comoving_next(c, 2, 1, k as usize);
+                let ahead = cells.comoving_next(c, 2, 1, slide);
                 assert_eq!(ahead, [c[0], c[1], md(z + 1)]);
             }
         }
@@ -956,6 +966,69 @@ mod tests {
                 face.sort();
                 assert_eq!(added, face, "dim {dim} dir {dir}");
             }
+        }
+    }
+
+    /// The co-moving windows hold every column of the rows above and below that lies within a
+    /// diameter of the cell, by the geometry of the slid rows (the x extents of the two cells,
+    /// nearest image), and nothing beyond the margin of the reach: for cells from one to five
+    /// diameters wide, at times through many epochs.
+    #[test]
+    fn comoving_windows_hold_the_columns_within_a_diameter() {
+        for (m, w) in [(7usize, 1.0), (9, 1.3), (12, 2.5), (12, 2.9), (7, 5.0)] {
+            let l = m as f64 * w;
+            let cells = Cells::new(m, l, 1);
+            let mut bnd = Boundary::new_comoving(l, 0.7, m);
+            let mut seen_near = [false; 3];
+            for step in 0..4000 {
+                let t = step as f64 * 0.0173 * w;
+                while bnd.next_epoch_time() <= t {
+                    bnd.advance_epoch();
+                }
+                let slide = bnd.slide(t);
+                seen_near[slide.near] = true;
+                // Row 1 is slid by D against row 0 (and row 0 by −D against row 1).
+                let d = bnd.row_offset(1, t) - bnd.row_offset(0, t);
+                for cx in 0..m {
+                    let plan = cells.comoving_plan([cx, 1, 1], Scan::Full, slide);
+                    for (dy, sign) in [(1i8, 1.0), (-1, -1.0)] {
+                        let span = plan.rows[..plan.n_rows]
+                            .iter()
+                            .find(|r| r.dy == dy)
+                            .expect("a full scan visits both neighbour rows");
+                        let window: Vec<usize> = (0..span.nx as usize)
+                            .map(|j| (span.x0 as usize + j) % m)
+                            .collect();
+                        for x in 0..m {
+                            // Left edge of column x against the left edge of cx, nearest image.
+                            let mut u = (x as f64 - cx as f64) * w + sign * d;
+                            u -= (u / l).round() * l;
+                            let gap = (u - w).max(-u - w).max(0.0);
+                            let inside = window.contains(&x);
+                            assert!(
+                                inside || gap >= 1.0,
+                                "w {w}, t {t}, {slide:?}: column {x} at {gap} from {cx} (dy {dy}) \
+                                 is not in {window:?}"
+                            );
+                            assert!(
+                                !inside || gap < 1.0 + 1e-5 * w,
+                                "w {w}, t {t}, {slide:?}: column {x} at {gap} from {cx} (dy {dy}) \
+                                 is in {window:?}"
+                            );
+                        }
+                    }
+                }
+            }
+            // Cells over two diameters wide keep one near column or none, narrower ones one or
+            // two, cells of one diameter always two (the four columns of the lab frame).
+            let expect = if w > 2.0 {
+                [true, true, false]
+            } else if w > 1.0 {
+                [false, true, true]
+            } else {
+                [false, false, true]
+            };
+            assert_eq!(seen_near, expect, "w {w}");
         }
     }
 

@@ -19,7 +19,7 @@ use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::boundary::Boundary;
-use crate::cells::{Cells, Offsets, Scan, NONE};
+use crate::cells::{Cells, ComovingPlan, Offsets, Scan, MAX_RUNS, NONE};
 use crate::collision::CollisionRule;
 use crate::counters::Counters;
 use crate::error::{EngineError, SceneError};
@@ -508,14 +508,14 @@ impl Engine {
             let e = &self.ev[b as usize];
             if F == MOVING {
                 // The rows above and below are slid: the cells of the co-moving plan.
-                let k = self.bnd.k();
+                let s = self.bnd.slide(self.now);
                 if e.coll_t <= e.cross_t {
-                    self.cells.heads_comoving(c, Scan::Full, k, fetch);
+                    self.cells.heads_comoving(c, Scan::Full, s, fetch);
                 } else {
                     let (dim, dir) = (e.cross_dim as usize, e.cross_dir);
-                    let next = self.cells.comoving_next(c, dim, dir, k);
+                    let next = self.cells.comoving_next(c, dim, dir, s);
                     self.cells
-                        .heads_comoving(next, Scan::Face { dim, dir }, k, fetch);
+                        .heads_comoving(next, Scan::Face { dim, dir }, s, fetch);
                 }
             } else if e.coll_t <= e.cross_t {
                 self.cells.heads_around(c, fetch);
@@ -706,7 +706,9 @@ impl Engine {
         let m = self.cells.m();
         let l = self.bnd.length();
         let full = matches!(scan, Scan::Full);
-        let (x_lo, x_hi) = self.cells.sheared_window(c[0], self.bnd.k(), le, scan);
+        let (x_lo, x_hi) = self
+            .cells
+            .sheared_window(c[0], self.bnd.slide(self.now), le, scan);
         let ny = if le > 0 { 0 } else { m - 1 };
         let q = f64::from(le);
         let (sx0, sy, svx) = (q * self.bnd.delta_eff(self.now), q * l, q * self.bnd.gl());
@@ -789,8 +791,7 @@ impl Engine {
         );
     }
 
-    /// The co-moving scan: the rows, planes and columns of [`Cells::comoving_plan`], with
-    /// their images, the wraps of rows and planes done by comparison.
+    /// The co-moving scan of `scan`: the runs of [`Cells::comoving_plan`].
     #[inline(always)]
     fn scan_comoving(
         &self,
@@ -801,44 +802,69 @@ impl Engine {
         scan: Scan,
         best: &mut (f64, u32, u32),
     ) {
+        let plan = self.cells.comoving_plan(c, scan, self.bnd.slide(self.now));
+        self.walk_comoving(i, ri, vi, c, &plan, matches!(scan, Scan::Full), best);
+    }
+
+    /// The walk of a co-moving plan from cell `c`: every run of columns in every plane, each
+    /// row and plane seen through its image (the Lees–Edwards offset and velocity across the
+    /// sheared face), the heads gathered without a branch and tried two at a time as in
+    /// `scan_collisions`, each pair at its nearest x image.
+    #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
+    #[inline(always)]
+    fn walk_comoving(
+        &self,
+        i: u32,
+        ri: V3,
+        vi: V3,
+        c: [usize; 3],
+        plan: &ComovingPlan,
+        full: bool,
+        best: &mut (f64, u32, u32),
+    ) {
         let m = self.cells.m();
         let l = self.bnd.length();
-        let full = matches!(scan, Scan::Full);
-        let plan = self.cells.comoving_plan(c, scan, self.bnd.k());
-        // At most 3 rows × 3 planes × 4 columns; one image per row and plane.
-        let mut heads = [(NONE, 0u8); 36];
-        let mut n = 0;
-        let mut images = [([0.0; 3], 0.0); 9];
-        let mut n_images = 0;
-        for span in &plan.rows[..plan.n_rows] {
+        let (delta, gl) = (self.bnd.delta_eff(self.now), self.bnd.gl());
+        // Per run: the row's first cell and its image (x, y, v_x); per plane: its first cell
+        // and z image. A head carries its run and plane as `4 run + plane`.
+        let mut rows = [(0usize, 0.0, 0.0, 0.0); MAX_RUNS];
+        for (row, span) in rows.iter_mut().zip(&plan.rows[..plan.n_rows]) {
             let (ny, qy) = self.cells.step(c[1], span.dy);
-            let (sx, svx) = if qy != 0.0 {
-                (qy * self.bnd.delta_eff(self.now), qy * self.bnd.gl())
-            } else {
-                (0.0, 0.0)
-            };
-            for dz in plan.dz.0..=plan.dz.1 {
-                let (nz, qz) = self.cells.step(c[2], dz);
-                let shift = [sx, qy * l, qz * l];
-                images[n_images] = (shift, svx);
-                let row = (nz * m + ny) * m;
-                let mut x = span.x0 as usize;
-                for _ in 0..span.nx {
-                    // As in `scan_collisions`: heads gathered without a branch.
+            *row = (ny * m, qy * delta, qy * l, qy * gl);
+        }
+        let (dz0, dz1) = plan.dz;
+        let mut planes = [(0usize, 0.0); 3];
+        for (plane, dz) in planes.iter_mut().zip(dz0..=dz1) {
+            let (nz, qz) = self.cells.step(c[2], dz);
+            *plane = (nz * m * m, qz * l);
+        }
+        let n_planes = (dz1 - dz0 + 1) as usize;
+        let image = |code: u8| {
+            let (_, sx, sy, svx) = rows[usize::from(code >> 2)];
+            ([sx, sy, planes[usize::from(code & 3)].1], svx)
+        };
+        // At most 3 rows × 3 planes × 4 columns (a full scan of cells of one diameter).
+        let mut heads = [NONE; 36];
+        let mut codes = [0u8; 36];
+        let mut n = 0;
+        for (r, span) in plan.rows[..plan.n_rows].iter().enumerate() {
+            for (p, &(plane, _)) in planes[..n_planes].iter().enumerate() {
+                let row = plane + rows[r].0;
+                let code = (4 * r + p) as u8;
+                for j in 0..usize::from(span.nx) {
+                    let x = span.x0 as usize + j;
+                    let x = if x >= m { x - m } else { x };
                     let h = self.cells.head((row + x) as u32);
-                    heads[n] = (h, n_images as u8);
+                    heads[n] = h;
+                    codes[n] = code;
                     n += usize::from(h != NONE);
-                    let mut p = self.cells.next_of(h);
-                    while p != NONE {
-                        self.try_pair::<true>(i, ri, vi, p, shift, svx, full, best);
-                        p = self.cells.next(p);
-                    }
-                    x += 1;
-                    if x == m {
-                        x = 0;
+                    let mut q = self.cells.next_of(h);
+                    while q != NONE {
+                        let (shift, svx) = image(code);
+                        self.try_pair::<true>(i, ri, vi, q, shift, svx, full, best);
+                        q = self.cells.next(q);
                     }
                 }
-                n_images += 1;
             }
         }
         self.try_listed::<true>(
@@ -847,9 +873,8 @@ impl Engine {
             vi,
             n,
             |k| {
-                let (p, img) = heads[k];
-                let (shift, svx) = images[img as usize];
-                (p, shift, svx)
+                let (shift, svx) = image(codes[k]);
+                (heads[k], shift, svx)
             },
             full,
             best,
@@ -925,7 +950,7 @@ impl Engine {
             std::array::from_fn(|x| [ra[x] + a.1[x] - ri[x], rb[x] + b.1[x] - ri[x]]);
         if NEAREST_X {
             for d in &mut dr[0] {
-                *d = self.nearest_x(*d);
+                *d = self.bnd.nearest_x(*d);
             }
         }
         let dv = [
@@ -971,25 +996,11 @@ impl Engine {
             rp[2] + shift[2] - ri[2],
         ];
         if NEAREST_X {
-            dr[0] = self.nearest_x(dr[0]);
+            dr[0] = self.bnd.nearest_x(dr[0]);
         }
         let dv = [kp.v[0] + svx - vi[0], kp.v[1] - vi[1], kp.v[2] - vi[2]];
         let t = now + pair_time_or_inf(dr, dv);
         keep_earliest(best, (t, p, kp.stamp), full);
-    }
-
-    /// An x separation taken to its nearest periodic image (co-moving cells: the windows span
-    /// less than half the box, so it is unique).
-    #[inline(always)]
-    fn nearest_x(&self, mut d: f64) -> f64 {
-        let l = self.bnd.length();
-        while d > 0.5 * l {
-            d -= l;
-        }
-        while d < -0.5 * l {
-            d += l;
-        }
-        d
     }
 
     /// Next cell crossing of sphere i: time, axis, direction. Written so that the signs of
@@ -1093,8 +1104,9 @@ impl Engine {
 
     /// [`Engine::cross`] for co-moving cells. Along x and z the sphere moves to the next
     /// column or plane of its row; along y it enters the next row (across the sheared face
-    /// alike), whose frame is slid by `D`: its column there follows from its position, and it
-    /// is one of two, each of which brings one column of the row left behind into view.
+    /// alike), whose frame is slid by `D`: its column there follows from its position, and
+    /// the columns it brings into view are those of the row beyond in reach of it, and the
+    /// runs of the row left behind and of the new row that were not neighbours before.
     fn cross_comoving(&mut self, i: u32, dim: usize, dir: i8) {
         let now = self.now;
         let iu = i as usize;
@@ -1117,7 +1129,7 @@ impl Engine {
                 x - 1
             }
         };
-        let mut extra = None;
+        let mut plan = None;
         match dim {
             0 => {
                 c[0] = step(c[0]);
@@ -1144,48 +1156,51 @@ impl Engine {
                 c[0] = self
                     .cells
                     .coord_of(self.bnd.reduce(x - self.bnd.row_shift(c[1], now)));
-                // Moving up, the new column b is a − k − 1 or a − k (mod M) of the old a, and
-                // the old row, now below, is seen through columns b + k − 1 … b + k + 2: one
-                // more than before, a − 2 or a + 2. Moving down, b is a + k or a + k + 1 and
-                // the old row is seen through b − k − 2 … b − k + 1.
+                // The new column b lies within one of a − k (up) or a + k (down), for the old
+                // column a and the slide k. Besides the row beyond, two rows change their
+                // windows: the old row, now below (up) or above (down), is seen through the
+                // columns in reach of b instead of a − 1 … a + 1, and the new row through
+                // b − 1 … b + 1 instead of the columns in reach of a. Each adds at most a run
+                // of columns on either side.
+                let s = self.bnd.slide(now);
                 let mi = m as isize;
-                let md = |x: isize| x.rem_euclid(mi);
-                let (a, b, k) = (old[0] as isize, c[0] as isize, self.bnd.k() as isize);
-                extra = if dir > 0 {
-                    if md(b + k) == md(a - 1) {
-                        Some(md(b + k - 1))
-                    } else if md(b + k) == md(a) {
-                        Some(md(b + k + 2))
+                let (a, k, near) = (old[0] as isize, s.k as isize, s.near as isize);
+                let centre = if dir > 0 { a - k } else { a + k };
+                let b = [centre, centre - 1, centre + 1]
+                    .into_iter()
+                    .find(|&x| x.rem_euclid(mi) == c[0] as isize);
+                plan = b.map(|b| {
+                    let mut plan = self.cells.comoving_plan(c, Scan::Face { dim, dir }, s);
+                    let (behind, reached) = if dir > 0 {
+                        ((b + k - near, b + k + 1), (a - k - 1, a - k + near))
                     } else {
-                        None
+                        ((b - k - 1, b - k + near), (a + k - near, a + k + 1))
+                    };
+                    for (dy, from, seen) in
+                        [(-dir, behind, (a - 1, a + 1)), (0, (b - 1, b + 1), reached)]
+                    {
+                        plan.push_run(dy, from.0, from.1.min(seen.0 - 1), mi);
+                        plan.push_run(dy, from.0.max(seen.1 + 1), from.1, mi);
                     }
-                } else if md(b - k) == md(a) {
-                    Some(md(b - k - 2))
-                } else if md(b - k) == md(a + 1) {
-                    Some(md(b - k + 1))
-                } else {
-                    None
-                };
+                    plan
+                });
             }
         }
         self.cells.remove(i, self.cells.index(old));
         self.cells.insert(i, self.cells.index(c));
         self.kin[iu].cell = Cells::pack(c);
         self.counters.cell_crossings += 1;
-        if dim == 1 && extra.is_none() {
-            // Rounding put the sphere outside both expected columns: look everywhere.
-            self.repredict::<MOVING>(i);
-            return;
-        }
         let mut p = self.ev[iu];
         let mut best = (p.coll_t, p.partner, p.partner_stamp);
-        self.scan_collisions::<MOVING>(i, Scan::Face { dim, dir }, &mut best);
-        if let Some(col) = extra {
-            let scan = Scan::Column {
-                dy: -dir,
-                cx: col as u32,
-            };
-            self.scan_collisions::<MOVING>(i, scan, &mut best);
+        if dim != 1 {
+            self.scan_collisions::<MOVING>(i, Scan::Face { dim, dir }, &mut best);
+        } else if let Some(plan) = plan {
+            let ki = self.kin[iu];
+            self.walk_comoving(i, ki.pos_at(now), ki.v, c, &plan, false, &mut best);
+        } else {
+            // Rounding put the sphere outside the three expected columns: look everywhere.
+            self.repredict::<MOVING>(i);
+            return;
         }
         (p.coll_t, p.partner, p.partner_stamp) = best;
         (p.cross_t, p.cross_dim, p.cross_dir) = self.crossing::<MOVING>(i);

@@ -17,8 +17,9 @@ use crate::sim::Engine;
 use crate::stats::Blocks;
 use crate::vec3::V3;
 
-/// Version of the snapshot layout; a checkpoint of another version is not restored.
-pub const FORMAT_VERSION: u32 = 3;
+/// Version of the snapshot layout; a checkpoint of another version is not restored. Version
+/// 4: the co-moving epoch counts the columns coming within reach ([`Boundary`]'s `reach`).
+pub const FORMAT_VERSION: u32 = 4;
 
 /// The state of an engine at a synchronisation point.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
