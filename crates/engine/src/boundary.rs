@@ -72,6 +72,8 @@ pub struct Boundary {
     comoving: bool,
     /// `1/L`, for wraps without a division.
     inv_l: f64,
+    /// `1/M`, for the row offsets and velocities without a division.
+    inv_m: f64,
 }
 
 impl Boundary {
@@ -94,6 +96,7 @@ impl Boundary {
             wraps: 0.0,
             comoving: false,
             inv_l: 1.0 / l,
+            inv_m: 1.0 / m as f64,
         }
     }
 
@@ -144,15 +147,17 @@ impl Boundary {
     pub fn row_offset(&self, cy: usize, t: f64) -> f64 {
         let m = self.m as f64;
         let a = cy as f64 + 0.5 - 0.5 * m;
-        a * (self.delta0 + self.gl * t) / m
+        a * (self.delta0 + self.gl * t) * self.inv_m
     }
 
-    /// The nearest periodic image of an x separation `d` (`|d| < 8L`), without a branch:
-    /// `d − L ⌊d/L + ½⌋`, the floor by truncation of a positive number.
+    /// The nearest periodic image of an x separation `d`, without a branch or a conversion:
+    /// `d − L n` with `n` the integer nearest to `d/L`, rounded by adding and taking off
+    /// `1.5 · 2^52` (exact for `|d/L| < 2^51`; floating-point arithmetic is never reassociated).
     #[inline(always)]
     pub fn nearest_x(&self, d: f64) -> f64 {
-        let n = (d * self.inv_l + 8.5) as i64 - 8;
-        d - n as f64 * self.l
+        const ROUND: f64 = 6_755_399_441_055_744.0;
+        let n = (d * self.inv_l + ROUND) - ROUND;
+        d - n * self.l
     }
 
     /// `x` modulo L, in `[0, L)`, without the library remainder (or a division).
@@ -173,7 +178,7 @@ impl Boundary {
     #[inline(always)]
     pub fn row_velocity(&self, cy: usize) -> f64 {
         let m = self.m as f64;
-        self.gl / m * (cy as f64 + 0.5 - 0.5 * m)
+        self.gl * self.inv_m * (cy as f64 + 0.5 - 0.5 * m)
     }
 
     /// True when the box is sheared.
@@ -368,6 +373,23 @@ mod tests {
         assert!((dr[0] - 0.9).abs() < 1e-12, "{dr:?}");
         assert!((dr[1] + 0.5).abs() < 1e-12);
         assert!((dv[0] + 10.0).abs() < 1e-12);
+    }
+
+    /// The nearest x image is within half a box and a whole number of boxes away, for
+    /// separations of up to three boxes either way.
+    #[test]
+    fn nearest_x_image_is_within_half_a_box() {
+        let b = Boundary::new_comoving(10.0, 1.0, 7);
+        for j in -3000..=3000 {
+            let d = j as f64 * 0.01 + 0.003;
+            let x = b.nearest_x(d);
+            assert!(x.abs() <= 5.0 + 1e-12, "{d} -> {x}");
+            let boxes = (d - x) / 10.0;
+            assert!((boxes - boxes.round()).abs() < 1e-12, "{d} -> {x}");
+        }
+        assert_eq!(b.nearest_x(-0.0), 0.0);
+        assert_eq!(b.nearest_x(4.9), 4.9);
+        assert_eq!(b.nearest_x(-5.1), 4.9);
     }
 
     #[test]

@@ -230,12 +230,9 @@ impl Cells {
     /// The cell coordinate of a position along one axis, clamped into the grid.
     #[inline(always)]
     pub fn coord_of(&self, x: f64) -> usize {
-        let c = (x / self.w).floor();
-        if c < 0.0 {
-            0
-        } else {
-            (c as usize).min(self.m - 1)
-        }
+        // The conversion truncates towards zero and takes negative numbers (and NaN) to 0: the
+        // floor, clamped, without a call of the library's `floor`.
+        ((x / self.w) as usize).min(self.m - 1)
     }
 
     /// The cell of a position.
@@ -667,14 +664,20 @@ pub struct ComovingPlan {
 }
 
 impl ComovingPlan {
-    /// Adds the columns `lo … hi` (unwrapped, wrapped here into `[0, m)`) of row offset `dy`;
-    /// nothing when `hi < lo`.
+    /// Adds the columns `lo … hi` (unwrapped, `−2m ≤ lo < 3m`, wrapped here into `[0, m)`) of
+    /// row offset `dy`; nothing when `hi < lo`.
     #[inline(always)]
     pub fn push_run(&mut self, dy: i8, lo: isize, hi: isize, m: isize) {
         if lo <= hi {
+            // −2m ≤ lo < 3m: wrapped by selects.
+            let mut x0 = lo;
+            for _ in 0..2 {
+                x0 = if x0 < 0 { x0 + m } else { x0 };
+                x0 = if x0 >= m { x0 - m } else { x0 };
+            }
             self.rows[self.n_rows] = RowSpan {
                 dy,
-                x0: wrap(lo, m).0 as u32,
+                x0: x0 as u32,
                 nx: (hi - lo + 1) as u8,
             };
             self.n_rows += 1;

@@ -823,6 +823,11 @@ impl Engine {
         best: &mut (f64, u32, u32),
     ) {
         let m = self.cells.m();
+        if (1..m - 1).contains(&c[1]) && (1..m - 1).contains(&c[2]) {
+            // Away from the y and z faces every row and plane is seen as it is.
+            self.walk_comoving_inner(i, ri, vi, c, plan, full, best);
+            return;
+        }
         let l = self.bnd.length();
         let (delta, gl) = (self.bnd.delta_eff(self.now), self.bnd.gl());
         // Per run: the row's first cell and its image (x, y, v_x); per plane: its first cell
@@ -879,6 +884,47 @@ impl Engine {
             full,
             best,
         );
+    }
+
+    /// [`Engine::walk_comoving`] from a cell away from the y and z faces: no image but the
+    /// nearest x one of each pair.
+    #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
+    #[inline(always)]
+    fn walk_comoving_inner(
+        &self,
+        i: u32,
+        ri: V3,
+        vi: V3,
+        c: [usize; 3],
+        plan: &ComovingPlan,
+        full: bool,
+        best: &mut (f64, u32, u32),
+    ) {
+        let m = self.cells.m();
+        // The first cell of the sphere's row, and the steps to the next row and plane.
+        let own = (c[2] * m + c[1]) * m;
+        let (row_step, plane_step) = (m as isize, (m * m) as isize);
+        let mut heads = [NONE; 36];
+        let mut n = 0;
+        for span in &plan.rows[..plan.n_rows] {
+            let row = own as isize + isize::from(span.dy) * row_step;
+            for dz in plan.dz.0..=plan.dz.1 {
+                let start = (row + isize::from(dz) * plane_step) as usize;
+                for j in 0..usize::from(span.nx) {
+                    let x = span.x0 as usize + j;
+                    let x = if x >= m { x - m } else { x };
+                    let h = self.cells.head((start + x) as u32);
+                    heads[n] = h;
+                    n += usize::from(h != NONE);
+                    let mut q = self.cells.next_of(h);
+                    while q != NONE {
+                        self.try_pair::<true>(i, ri, vi, q, NO_SHIFT, -0.0, full, best);
+                        q = self.cells.next(q);
+                    }
+                }
+            }
+        }
+        self.try_listed::<true>(i, ri, vi, n, |k| (heads[k], NO_SHIFT, -0.0), full, best);
     }
 
     /// Earliest collision of sphere i (at `ri` now, velocity `vi`) with the spheres of one
