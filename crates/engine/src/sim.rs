@@ -40,20 +40,22 @@ pub use crate::boundary::COMOVING_MIN_CELLS;
 
 /// Cells per side from which a sheared scene gets co-moving cells by default. Fixed cells
 /// count extra crossings from the mean flow, which grow with the box (and dominate while the
-/// gas heats up from its cold initial state); co-moving cells scan about 30% more cells per
-/// event (four-column windows in every neighbour row). Over a run of the reference scene from
-/// its initial state they break even between 32 cells per side (N = 15 000, 5% slower) and 39
-/// (N = 27 000, 8% faster); see docs/performance.md. The count is of cells of a quarter of the
-/// mean free path (at least a diameter), the width tuned at φ = 0.01, whatever the width of
-/// the scene's cells: the extra crossings follow the ratio of the mean flow across the box
-/// (`γL/2`) to the thermal speed, which in a sheared dilute gas scales as `γℓ`, so the ratio
-/// is set by `L/ℓ`. At φ = 0.001 (cells of 6.2 d, N = 64 000, 52 cells per side) fixed cells
-/// ran 1.5 times as fast as co-moving ones in the steady state.
-pub const COMOVING_FROM_CELLS: usize = 36;
+/// gas heats up from its cold initial state); co-moving cells scan the columns of the rows
+/// above and below that are within reach, and take the nearest x image of every pair. In the
+/// steady state of the reference scene they break even at about 26 cells per side (N = 8000,
+/// 2% slower) and pay from 29 (N = 12 000, 6% faster; 32 cells 9%, 35 cells 19%); a dense
+/// sheared gas (φ = 0.3) breaks even at 19–24 cells and gains 10–20% at 29; see
+/// docs/performance.md. The count is of cells of a quarter of the mean free path (at least a
+/// diameter), the width tuned at φ = 0.01, whatever the width of the scene's cells: the extra
+/// crossings follow the ratio of the mean flow across the box (`γL/2`) to the thermal speed,
+/// which in a sheared dilute gas scales as `γℓ`, so the ratio is set by `L/ℓ`. At φ = 0.001
+/// (cells of 6.2 d, N = 64 000, 52 cells per side but 11 such cells) fixed cells run 1.2
+/// times as fast as co-moving ones in the steady state.
+pub const COMOVING_FROM_CELLS: usize = 28;
 
 /// Whether a sheared scene gets co-moving cells by default (`m` cells per side): its box
 /// spans [`COMOVING_FROM_CELLS`] cells of a quarter of the mean free path (at least a
-/// diameter wide). At φ ≥ 0.01 with the automatic width that is `m ≥ 36`.
+/// diameter wide). At φ ≥ 0.01 with the automatic width that is `m ≥ 28`.
 fn comoving_by_default(scene: &Scene, m: usize) -> bool {
     scene.box_length() / quarter_path_width(scene.phi) >= COMOVING_FROM_CELLS as f64
         && m >= COMOVING_MIN_CELLS
@@ -1490,7 +1492,7 @@ mod tests {
         }
     }
 
-    /// The default grid under shear: at φ = 0.01 co-moving from 36 cells per side, as it was
+    /// The default grid under shear: at φ = 0.01 co-moving from 28 cells per side, as
     /// tuned; below, only once the box spans as many mean free paths.
     #[test]
     fn comoving_cells_by_default_follow_the_box_in_mean_free_paths() {
