@@ -611,10 +611,10 @@ impl Engine {
         // be mispredicted about as often as not. The fast paths therefore gather the head of
         // every cell without a branch (a slot is written either way and kept only for a
         // sphere), try any further spheres of a cell at once (rarer), and then the heads.
-        // The gathering is written out in each walk (`walk_interior`, `walk_padded`,
-        // `scan_comoving`): a shared helper taking the array and its length by reference
-        // measured 3–9% slower. The walks are compiled for 9 and 27 cells, so the array of
-        // heads is as long as the scan.
+        // Each walk keeps its own array of heads (`walk_interior`, `walk_padded`,
+        // `walk_comoving`, ...), and takes each head with `head_trying_further`: a shared
+        // helper taking the array and its length by reference measured 3–9% slower. The walks
+        // are compiled for 9 and 27 cells, so the array of heads is as long as the scan.
         if let Some(offsets) = self.cells.interior_offsets(c, scan) {
             let base = self.cells.index(c) as isize;
             match offsets {
@@ -657,14 +657,11 @@ impl Engine {
         let mut heads = [NONE; K];
         let mut n = 0;
         for &o in offsets {
-            let h = self.cells.head((base + o) as u32);
+            let plain = || (NO_SHIFT, -0.0);
+            let h =
+                self.head_trying_further::<false>(i, ri, vi, (base + o) as u32, plain, full, best);
             heads[n] = h;
             n += usize::from(h != NONE);
-            let mut p = self.cells.next_of(h);
-            while p != NONE {
-                self.try_pair::<false>(i, ri, vi, p, NO_SHIFT, -0.0, full, best);
-                p = self.cells.next(p);
-            }
         }
         self.try_listed::<false>(i, ri, vi, n, |k| (heads[k], NO_SHIFT, -0.0), full, best);
     }
@@ -726,15 +723,11 @@ impl Engine {
             let row = (nz as usize * m + ny) * m;
             for xx in x_lo..=x_hi {
                 let (nx, qx) = self.cells.wrap(xx);
-                let h = self.cells.head((row + nx as usize) as u32);
+                let image = || ([sx0 + qx as f64 * l, sy, qz as f64 * l], svx);
+                let cell = (row + nx as usize) as u32;
+                let h = self.head_trying_further::<false>(i, ri, vi, cell, image, full, best);
                 heads[n] = (h, qx as i8, qz as i8);
                 n += usize::from(h != NONE);
-                let mut p = self.cells.next_of(h);
-                while p != NONE {
-                    let shift = [sx0 + qx as f64 * l, sy, qz as f64 * l];
-                    self.try_pair::<false>(i, ri, vi, p, shift, svx, full, best);
-                    p = self.cells.next(p);
-                }
             }
         }
         self.try_listed::<false>(
@@ -770,14 +763,10 @@ impl Engine {
         for &o in offsets {
             let pc = (base as isize + o) as usize;
             let (cell, shift) = self.cells.padded_target(pc);
-            let h = self.cells.head(cell);
+            let image = || (shift, 0.0);
+            let h = self.head_trying_further::<false>(i, ri, vi, cell, image, full, best);
             heads[n] = (h, pc as u32);
             n += usize::from(h != NONE);
-            let mut p = self.cells.next_of(h);
-            while p != NONE {
-                self.try_pair::<false>(i, ri, vi, p, shift, 0.0, full, best);
-                p = self.cells.next(p);
-            }
         }
         self.try_listed::<false>(
             i,
@@ -861,16 +850,12 @@ impl Engine {
                 for j in 0..usize::from(span.nx) {
                     let x = span.x0 as usize + j;
                     let x = if x >= m { x - m } else { x };
-                    let h = self.cells.head((row + x) as u32);
+                    let cell = (row + x) as u32;
+                    let own = || image(code);
+                    let h = self.head_trying_further::<true>(i, ri, vi, cell, own, full, best);
                     heads[n] = h;
                     codes[n] = code;
                     n += usize::from(h != NONE);
-                    let mut q = self.cells.next_of(h);
-                    while q != NONE {
-                        let (shift, svx) = image(code);
-                        self.try_pair::<true>(i, ri, vi, q, shift, svx, full, best);
-                        q = self.cells.next(q);
-                    }
                 }
             }
         }
@@ -915,18 +900,40 @@ impl Engine {
                 for j in 0..usize::from(span.nx) {
                     let x = span.x0 as usize + j;
                     let x = if x >= m { x - m } else { x };
-                    let h = self.cells.head((start + x) as u32);
+                    let plain = || (NO_SHIFT, -0.0);
+                    let cell = (start + x) as u32;
+                    let h = self.head_trying_further::<true>(i, ri, vi, cell, plain, full, best);
                     heads[n] = h;
                     n += usize::from(h != NONE);
-                    let mut q = self.cells.next_of(h);
-                    while q != NONE {
-                        self.try_pair::<true>(i, ri, vi, q, NO_SHIFT, -0.0, full, best);
-                        q = self.cells.next(q);
-                    }
                 }
             }
         }
         self.try_listed::<true>(i, ri, vi, n, |k| (heads[k], NO_SHIFT, -0.0), full, best);
+    }
+
+    /// The first sphere of `cell` (`NONE` if empty), for the walk to gather; the further
+    /// spheres of the cell, rarer in a dilute gas, are tried against i at once, seen through
+    /// `image()` (position shift, `v_x` shift), computed only for them.
+    #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
+    #[inline(always)]
+    fn head_trying_further<const NEAREST_X: bool>(
+        &self,
+        i: u32,
+        ri: V3,
+        vi: V3,
+        cell: u32,
+        image: impl Fn() -> (V3, f64),
+        full: bool,
+        best: &mut (f64, u32, u32),
+    ) -> u32 {
+        let h = self.cells.head(cell);
+        let mut p = self.cells.next_of(h);
+        while p != NONE {
+            let (shift, svx) = image();
+            self.try_pair::<NEAREST_X>(i, ri, vi, p, shift, svx, full, best);
+            p = self.cells.next(p);
+        }
+        h
     }
 
     /// Earliest collision of sphere i (at `ri` now, velocity `vi`) with the spheres of one
