@@ -1070,9 +1070,8 @@ impl Engine {
             let (x, v, lo, hi) = if a == 0 && F == MOVING {
                 // In the frame of the row: the position from the column's lower edge (nearest
                 // image) and the velocity relative to the row.
-                let h = 0.5 * self.bnd.length();
                 let s = self.bnd.row_offset(c[1], k.t);
-                let xi = self.bnd.reduce(k.r[0] - s - lo + h) - h;
+                let xi = self.bnd.nearest_x(k.r[0] - s - lo);
                 (xi, k.v[0] - self.bnd.row_velocity(c[1]), 0.0, hi - lo)
             } else {
                 (k.r[a], k.v[a], lo, hi)
@@ -1210,7 +1209,7 @@ impl Engine {
                 let x = self.kin[iu].r[0];
                 c[0] = self
                     .cells
-                    .coord_of(self.bnd.reduce(x - self.bnd.row_shift(c[1], now)));
+                    .coord_of(self.bnd.reduce(x - self.bnd.row_offset(c[1], now)));
                 // The new column b lies within one of a − k (up) or a + k (down), for the old
                 // column a and the slide k. Besides the row beyond, two rows change their
                 // windows: the old row, now below (up) or above (down), is seen through the
