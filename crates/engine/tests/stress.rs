@@ -46,3 +46,31 @@ fn small_sheared_boxes_never_overlap() {
         }
     }
 }
+
+/// In a dilute gas two spheres whose collision were missed would pass through each other
+/// between synchronisation points, so this checks after every collision, with co-moving
+/// cells of about three diameters (the windows of two or three columns, the runs of a
+/// crossing in y). `RUN_SLOW_TESTS=1`: 30 times as many collisions.
+#[test]
+fn dilute_comoving_cells_never_overlap_between_synchronisation_points() {
+    let slow = std::env::var_os("RUN_SLOW_TESTS").is_some();
+    let collisions = if slow { 200_000 } else { 6_000 };
+    for (seed, e) in [(1, 0.9), (2, 0.5)] {
+        // 8 cells per side of 3.1 d.
+        let mut s = scene(300, 0.01, e, 0.0, 0.1, 1.0);
+        s.collisions = 1e6;
+        s.discard = 10.0;
+        s.seed = seed;
+        let mut eng = Engine::new_with_frame(&s, CellFrame::Comoving).unwrap();
+        assert!(eng.boundary().comoving());
+        for c in 1..=collisions {
+            while eng.advance_to(c).unwrap() != Status::Limit {}
+            let d = min_pair_distance(&eng);
+            assert!(d > 1.0 - 1e-9, "e {e}: pair at {d} after {c} collisions");
+        }
+        assert!(
+            eng.counters().epochs > 10,
+            "e {e}: the rows slid too little"
+        );
+    }
+}
