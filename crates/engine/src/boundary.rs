@@ -135,6 +135,26 @@ impl Boundary {
         self.comoving
     }
 
+    /// The same boundary (shear rate `gamma`) at clock time 0 on the other grid (fixed cells
+    /// for `comoving` false): the same image offset `δ` modulo L, and the epoch count of the
+    /// new grid for it. Only at a synchronisation point, when the cells are built again.
+    pub fn with_grid(&self, comoving: bool, gamma: f64) -> Boundary {
+        let delta = self.reduce(self.delta_eff(0.0));
+        let mut b = if comoving {
+            Boundary::new_comoving(self.l, gamma, self.m)
+        } else {
+            Boundary::new(self.l, gamma, self.m)
+        };
+        b.delta0 = delta;
+        let epoch = if comoving {
+            (delta * b.inv_l + b.reach).floor()
+        } else {
+            (delta / b.w).floor().min((b.m - 1) as f64)
+        };
+        b.set_epoch(epoch as u64);
+        b
+    }
+
     /// The x offset of row `cy` of co-moving cells at time `t`, in `[0, L)`: its column `cx`
     /// covers `[s + cx w, s + (cx + 1) w)` (mod L) of the box.
     #[inline(always)]

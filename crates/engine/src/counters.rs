@@ -21,6 +21,9 @@ pub struct Counters {
     pub samples: u64,
     /// Synchronisations (clock rebases and rebuilds).
     pub syncs: u64,
+    /// Changes of the neighbour grid (fixed and co-moving cells) at synchronisation points.
+    #[serde(default)]
+    pub grid_changes: u64,
     /// Collisions made elastic by the TC model.
     pub tc_collisions: u64,
     /// Collisions on the sliding (Coulomb) branch of Eq. 12.

@@ -17,6 +17,7 @@
 
 use rand::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Serialize};
 
 use crate::boundary::Boundary;
 use crate::cells::{Cells, ComovingPlan, Offsets, Scan, MAX_RUNS, NONE};
@@ -61,11 +62,20 @@ fn comoving_by_default(scene: &Scene, m: usize) -> bool {
         && m >= COMOVING_MIN_CELLS
 }
 
+/// Ratio of the crossings of fixed cells to those of co-moving ones from which a small
+/// dilute box takes co-moving cells at a synchronisation point ([`Engine::choose_grid`]).
+const GRID_COMOVING_FROM: f64 = 1.25;
+
+/// The ratio below which it takes fixed cells again.
+const GRID_BACK_BELOW: f64 = 1.2;
+
 /// Which neighbour grid an engine uses under shear.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum CellFrame {
     /// Co-moving cells for boxes of [`COMOVING_FROM_CELLS`] cells of a quarter of the mean
-    /// free path and more, fixed ones below.
+    /// free path and more, fixed ones below; small dilute boxes choose again at every
+    /// synchronisation point by the crossings each grid would count
+    /// ([`Engine::choose_grid`]).
     Auto,
     /// Cells fixed in the box.
     Lab,
@@ -180,6 +190,9 @@ pub struct Engine {
     look: u8,
     /// The sphere named by the look-ahead at the previous event.
     ahead_last: u32,
+    /// The grid asked for: with `Auto`, small dilute boxes choose theirs again at every
+    /// synchronisation point ([`Engine::choose_grid`]).
+    pub(crate) frame: CellFrame,
 }
 
 /// Mean free path of the Enskog gas, `ℓ = 1/(√2 π n d² g(d))`, with the Carnahan–Starling
@@ -263,6 +276,7 @@ impl Engine {
         if scene.shear != 0.0 && comoving {
             e.bnd = Boundary::new_comoving(l, scene.shear, m);
         }
+        e.frame = frame;
         for (v, r) in vel.iter_mut().zip(&pos) {
             v[0] += e.bnd.profile(r[1]);
         }
@@ -335,6 +349,7 @@ impl Engine {
             same_time: 0,
             look: u8::from(n >= LOOK_AHEAD_FROM) + u8::from(n >= LOOK_DEEP_FROM),
             ahead_last: NONE,
+            frame: CellFrame::Auto,
             scene,
         }
     }
@@ -1359,7 +1374,52 @@ impl Engine {
         self.last_sync = (self.elapsed, self.counters.collisions);
         self.next_sync += SYNC_CPP * (self.scene.n as u64 / 2).max(1);
         self.counters.syncs += 1;
+        self.choose_grid();
         self.rebuild();
+    }
+
+    /// At a synchronisation point, a small dilute sheared box (automatic grid, cells at least
+    /// two diameters wide, fewer than [`COMOVING_FROM_CELLS`] cells of a quarter of the mean
+    /// free path) takes the grid that its gas makes faster. Fixed cells cross in x at the rate
+    /// `Σ|v_x|/w`, co-moving ones at `Σ|v_x − u_row|/w` (kinetic theory: the flux through the
+    /// faces), y and z alike; with `R` the ratio of all crossings, fixed over co-moving, a
+    /// co-moving event costs about 1.2 times a fixed one at these sizes, so the box takes
+    /// co-moving cells from `R ≥ 1.25` and fixed ones again below 1.2. A cold, strongly
+    /// sheared gas (small `e`, strong friction) has the larger `R`. The choice depends on the
+    /// state alone, so a run and its resumption from any checkpoint choose alike.
+    fn choose_grid(&mut self) {
+        let m = self.cells.m();
+        let eligible = self.frame == CellFrame::Auto
+            && self.scene.shear != 0.0
+            && m >= COMOVING_MIN_CELLS
+            && self.cells.width() >= 2.0
+            && !comoving_by_default(&self.scene, m);
+        if !eligible {
+            return;
+        }
+        let (mut fixed, mut moving) = (0.0, 0.0);
+        for k in &self.kin {
+            let cy = self.cells.coord_of(k.r[1]);
+            let rest = k.v[1].abs() + k.v[2].abs();
+            fixed += k.v[0].abs() + rest;
+            moving += (k.v[0] - self.bnd.row_velocity(cy)).abs() + rest;
+        }
+        let ratio = fixed / moving;
+        let comoving = if self.bnd.comoving() {
+            ratio >= GRID_BACK_BELOW
+        } else {
+            ratio >= GRID_COMOVING_FROM
+        };
+        if comoving != self.bnd.comoving() {
+            if !comoving {
+                // Fixed cells hold x in the box; co-moving ones let it drift between syncs.
+                for k in &mut self.kin {
+                    k.r[0] = self.bnd.reduce(k.r[0]);
+                }
+            }
+            self.bnd = self.bnd.with_grid(comoving, self.scene.shear);
+            self.counters.grid_changes += 1;
+        }
     }
 
     /// Rebuilds the cells from the positions and predicts every event afresh.

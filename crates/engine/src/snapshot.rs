@@ -13,7 +13,7 @@ use crate::counters::Counters;
 use crate::error::EngineError;
 use crate::params::Scene;
 use crate::particles::Kin;
-use crate::sim::Engine;
+use crate::sim::{CellFrame, Engine};
 use crate::stats::Blocks;
 use crate::vec3::V3;
 
@@ -44,6 +44,8 @@ pub struct Snapshot {
     e0: f64,
     p0: V3,
     rng: Xoshiro256PlusPlus,
+    /// The grid asked for (the grid in use is `bnd`'s).
+    frame: CellFrame,
 }
 
 impl Snapshot {
@@ -69,6 +71,7 @@ impl Snapshot {
             e0: e.e0,
             p0: e.p0,
             rng: e.rng.clone(),
+            frame: e.frame,
         }
     }
 
@@ -128,6 +131,7 @@ impl Engine {
         e.spin = s.spin;
         e.t_last = s.t_last;
         e.bnd = s.bnd;
+        e.frame = s.frame;
         e.elapsed = s.elapsed;
         e.counters = s.counters;
         e.next_sample = s.next_sample;

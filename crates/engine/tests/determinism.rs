@@ -62,6 +62,35 @@ fn restored_snapshot_continues_bit_identically() {
     }
 }
 
+/// A cold, strongly sheared dilute gas (e = 0.5) in a small box starts on fixed cells and
+/// takes co-moving ones at a synchronisation point; a run restored from that point, or from
+/// one after it, finishes bit for bit like the uninterrupted one.
+#[test]
+fn a_run_that_changes_its_grid_resumes_bit_identically() {
+    let mut s = scene(2000, 0.01, 0.5, 0.0, 0.1, 1.0);
+    s.collisions = 500.0;
+    s.discard = 100.0;
+    let mut ea = Engine::new(&s).unwrap();
+    assert!(!ea.boundary().comoving(), "16 cells per side start fixed");
+    ea.run().unwrap();
+    assert!(ea.boundary().comoving() && ea.counters().grid_changes >= 1);
+    let a = ea.report();
+    for at in [100.0, 300.0] {
+        let mut eb = Engine::new(&s).unwrap();
+        let mut snap = None;
+        while eb.advance().unwrap() == Status::Paused {
+            if snap.is_none() && eb.collisions_per_particle() >= at {
+                snap = Some(eb.snapshot());
+            }
+        }
+        let bytes = postcard::to_stdvec(&snap.expect("a synchronisation point")).unwrap();
+        let mut ec = Engine::restore(postcard::from_bytes(&bytes).unwrap(), Some(&s)).unwrap();
+        ec.run().unwrap();
+        assert_eq!(a, ec.report(), "restored at {at} collisions per particle");
+        assert_eq!(ea.positions(), ec.positions());
+    }
+}
+
 #[test]
 fn snapshot_of_another_scene_is_refused() {
     let s = scene_under_test();

@@ -65,3 +65,28 @@ fn comoving_cells_find_the_collisions_of_lab_cells_in_a_dense_gas() {
         compare(2000, 0.3, 0.7, 100.0, 8.0, seed);
     }
 }
+
+/// The grid a small dilute box takes at its synchronisation points changes no physics: a cold,
+/// strongly sheared gas (e = 0.5, 16 cells per side) moves to co-moving cells after its first
+/// 100 collisions per particle and runs on without an overlap, and its trajectory after the
+/// change is that of a run that stays on fixed cells, to the rounding.
+#[test]
+fn a_box_that_changes_its_grid_finds_the_collisions_of_fixed_cells() {
+    let mut s = scene(2000, 0.01, 0.5, 0.0, 0.1, 1.0);
+    s.collisions = 1000.0;
+    s.discard = 10.0;
+    let mut auto = Engine::new(&s).unwrap();
+    let mut lab = Engine::new_with_frame(&s, CellFrame::Lab).unwrap();
+    // Past the first synchronisation point (100 collisions per particle) by 1.5 per sphere.
+    let limit = (101.5 * 2000.0 / 2.0) as u64;
+    for e in [&mut auto, &mut lab] {
+        while e.advance_to(limit).unwrap() != Status::Limit {}
+    }
+    assert!(auto.boundary().comoving() && auto.counters().grid_changes == 1);
+    assert!(!lab.boundary().comoving());
+    let d = difference(&auto, &lab);
+    assert!(d < 1e-6, "the grids part by {d}");
+    while auto.advance().unwrap() != Status::Finished {
+        assert!(min_pair_distance(&auto) > 1.0 - 1e-9);
+    }
+}
