@@ -831,28 +831,64 @@ impl Engine {
         let m = self.cells.m();
         if (1..m - 1).contains(&c[1]) && (1..m - 1).contains(&c[2]) {
             // Away from the y and z faces every row and plane is seen as it is.
-            self.walk_comoving_inner(i, ri, vi, c, plan, full, best);
-            return;
+            self.walk_runs::<false>(i, ri, vi, c, plan, full, best);
+        } else {
+            self.walk_runs::<true>(i, ri, vi, c, plan, full, best);
         }
+    }
+
+    /// [`Engine::walk_comoving`] with the images of the rows and planes (`IMAGES`), or, for a
+    /// cell away from the y and z faces, without: no image then but the nearest x one of each
+    /// pair, and no record of which run and plane each head came from.
+    #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
+    #[inline(always)]
+    fn walk_runs<const IMAGES: bool>(
+        &self,
+        i: u32,
+        ri: V3,
+        vi: V3,
+        c: [usize; 3],
+        plan: &ComovingPlan,
+        full: bool,
+        best: &mut (f64, u32, u32),
+    ) {
+        let m = self.cells.m();
         let l = self.bnd.length();
         let (delta, gl) = (self.bnd.delta_eff(self.now), self.bnd.gl());
         // Per run: the row's first cell and its image (x, y, v_x); per plane: its first cell
         // and z image. A head carries its run and plane as `4 run + plane`.
         let mut rows = [(0usize, 0.0, 0.0, 0.0); MAX_RUNS];
         for (row, span) in rows.iter_mut().zip(&plan.rows[..plan.n_rows]) {
-            let (ny, qy) = self.cells.step(c[1], span.dy);
-            *row = (ny * m, qy * delta, qy * l, qy * gl);
+            *row = if IMAGES {
+                let (ny, qy) = self.cells.step(c[1], span.dy);
+                (ny * m, qy * delta, qy * l, qy * gl)
+            } else {
+                (
+                    (c[1] as isize + isize::from(span.dy)) as usize * m,
+                    0.0,
+                    0.0,
+                    0.0,
+                )
+            };
         }
         let (dz0, dz1) = plan.dz;
         let mut planes = [(0usize, 0.0); 3];
         for (plane, dz) in planes.iter_mut().zip(dz0..=dz1) {
-            let (nz, qz) = self.cells.step(c[2], dz);
-            *plane = (nz * m * m, qz * l);
+            *plane = if IMAGES {
+                let (nz, qz) = self.cells.step(c[2], dz);
+                (nz * m * m, qz * l)
+            } else {
+                ((c[2] as isize + isize::from(dz)) as usize * m * m, 0.0)
+            };
         }
         let n_planes = (dz1 - dz0 + 1) as usize;
         let image = |code: u8| {
-            let (_, sx, sy, svx) = rows[usize::from(code >> 2)];
-            ([sx, sy, planes[usize::from(code & 3)].1], svx)
+            if IMAGES {
+                let (_, sx, sy, svx) = rows[usize::from(code >> 2)];
+                ([sx, sy, planes[usize::from(code & 3)].1], svx)
+            } else {
+                (NO_SHIFT, -0.0)
+            }
         };
         // At most 3 rows × 3 planes × 4 columns (a full scan of cells of one diameter).
         let mut heads = [NONE; 36];
@@ -869,7 +905,9 @@ impl Engine {
                     let own = || image(code);
                     let h = self.head_trying_further::<true>(i, ri, vi, cell, own, full, best);
                     heads[n] = h;
-                    codes[n] = code;
+                    if IMAGES {
+                        codes[n] = code;
+                    }
                     n += usize::from(h != NONE);
                 }
             }
@@ -886,44 +924,6 @@ impl Engine {
             full,
             best,
         );
-    }
-
-    /// [`Engine::walk_comoving`] from a cell away from the y and z faces: no image but the
-    /// nearest x one of each pair.
-    #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
-    #[inline(always)]
-    fn walk_comoving_inner(
-        &self,
-        i: u32,
-        ri: V3,
-        vi: V3,
-        c: [usize; 3],
-        plan: &ComovingPlan,
-        full: bool,
-        best: &mut (f64, u32, u32),
-    ) {
-        let m = self.cells.m();
-        // The first cell of the sphere's row, and the steps to the next row and plane.
-        let own = (c[2] * m + c[1]) * m;
-        let (row_step, plane_step) = (m as isize, (m * m) as isize);
-        let mut heads = [NONE; 36];
-        let mut n = 0;
-        for span in &plan.rows[..plan.n_rows] {
-            let row = own as isize + isize::from(span.dy) * row_step;
-            for dz in plan.dz.0..=plan.dz.1 {
-                let start = (row + isize::from(dz) * plane_step) as usize;
-                for j in 0..usize::from(span.nx) {
-                    let x = span.x0 as usize + j;
-                    let x = if x >= m { x - m } else { x };
-                    let plain = || (NO_SHIFT, -0.0);
-                    let cell = (start + x) as u32;
-                    let h = self.head_trying_further::<true>(i, ri, vi, cell, plain, full, best);
-                    heads[n] = h;
-                    n += usize::from(h != NONE);
-                }
-            }
-        }
-        self.try_listed::<true>(i, ri, vi, n, |k| (heads[k], NO_SHIFT, -0.0), full, best);
     }
 
     /// The first sphere of `cell` (`NONE` if empty), for the walk to gather; the further
