@@ -163,7 +163,14 @@ impl Engine {
             }
         }
         if let Some(off) = lay.cells {
-            self.cell_pdfs(&pos, t_inst, th_inst, &mut s[off..off + 3 * CELL_BINS]);
+            self.cell_pdfs(
+                &pos,
+                &c,
+                &om,
+                t_inst,
+                th_inst,
+                &mut s[off..off + 3 * CELL_BINS],
+            );
         }
         if let Some(off) = lay.profile {
             let nb = lay.profile_bins;
@@ -216,10 +223,13 @@ impl Engine {
         (zc, zo)
     }
 
-    /// Histograms (fractions of cells per bin) of local φ/⟨φ⟩, T/⟨T⟩ and θ/⟨θ⟩ (Fig. 2); the
-    /// local temperatures are about the cell's own mean velocity and spin, over cells with at
-    /// least two spheres.
-    fn cell_pdfs(&self, pos: &[V3], t: f64, th: f64, out: &mut [f64]) {
+    /// Histograms (fractions of cells per bin) of local φ/⟨φ⟩, T/⟨T⟩ and θ/⟨θ⟩ (Fig. 2), over
+    /// cells with at least two spheres. A local temperature is the sample variance of the
+    /// cell's peculiar velocities `c` (about the imposed profile, so that the shear across the
+    /// cell, `γ²w²/36` in T, is not counted as heat) or spins `om` about their cell mean,
+    /// divided by `n_k − 1`: the mean was taken from the same spheres, and dividing by `n_k`
+    /// would bias `T_k/T` low by `(n_k − 1)/n_k` (0.93 at the paper's 15 spheres per cell).
+    fn cell_pdfs(&self, pos: &[V3], c: &[V3], om: &[V3], t: f64, th: f64, out: &mut [f64]) {
         let g = self.lay.stat_cells;
         let nc = g * g * g;
         let (mut cnt, mut v1, mut v2, mut w1, mut w2) = (
@@ -231,7 +241,7 @@ impl Engine {
         );
         for (i, r) in pos.iter().enumerate() {
             let k = self.stat_cell(*r);
-            let (v, w) = (self.kin[i].v, self.spin[i]);
+            let (v, w) = (c[i], om[i]);
             cnt[k] += 1.0;
             v1[k] = add(v1[k], v);
             v2[k] += norm2(v);
@@ -250,8 +260,9 @@ impl Engine {
         for k in 0..nc {
             bin(0, cnt[k] / mean_count);
             if cnt[k] >= 2.0 {
-                let tk = (v2[k] - norm2(v1[k]) / cnt[k]) / (3.0 * cnt[k]);
-                let thk = self.scene.inertia / 12.0 * (w2[k] - norm2(w1[k]) / cnt[k]) / cnt[k];
+                let dof = cnt[k] - 1.0;
+                let tk = (v2[k] - norm2(v1[k]) / cnt[k]) / (3.0 * dof);
+                let thk = self.scene.inertia / 12.0 * (w2[k] - norm2(w1[k]) / cnt[k]) / dof;
                 bin(1, tk / t);
                 bin(2, thk / th);
             }

@@ -68,6 +68,26 @@ fn equilibrium_velocity_and_spin_distributions_are_gaussian() {
     assert!((total - 1.0).abs() < 1e-6, "∫P = {total}");
 }
 
+/// At equilibrium every cell holds a Maxwellian sample of the global temperatures, so the
+/// local temperatures of Fig. 2 (sample variances about the cell's own means, `n_k − 1`
+/// degrees of freedom per component) average to the global ones: `⟨T_k/T⟩ = ⟨θ_k/θ⟩ = 1`.
+/// Dividing by `n_k` instead would give `⟨(n_k − 1)/n_k⟩ ≈ 0.94` at these ~16 spheres per cell.
+#[test]
+fn equilibrium_cell_temperatures_average_to_the_global_ones() {
+    let mut s = scene(1000, 0.05, 1.0, 1.0, f64::INFINITY, 0.0);
+    s.collisions = 500.0;
+    s.discard = 100.0;
+    s.stat_cells = 4;
+    let s = with(s, "T,cells");
+    let (_, r) = run(&s);
+    let c = curve(&r, "cells");
+    let w = c.x[1] - c.x[0];
+    for name in ["phi", "T", "theta"] {
+        let mean: f64 = c.x.iter().zip(&c.y[name]).map(|(x, p)| x * p * w).sum();
+        assert!((mean - 1.0).abs() < 0.015, "⟨{name}_k⟩/{name} = {mean}");
+    }
+}
+
 /// Elastic smooth spheres at φ = 0.1: g(r) → 1 beyond contact, g(1⁺) near Carnahan–Starling,
 /// no velocity correlation, and the pressure of the Carnahan–Starling equation of state
 /// P/(nT) = (1 + φ + φ² − φ³)/(1 − φ)³.
