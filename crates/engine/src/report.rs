@@ -69,6 +69,11 @@ impl Engine {
         };
         let steady_reason = if self.scene.shear > 0.0 && self.scene.is_conservative() {
             Some("no dissipation under shear: the temperature grows without bound".to_string())
+        } else if self.scene.shear == 0.0 && !self.scene.is_conservative() {
+            // Without shear nothing feeds a dissipative gas: it cools for ever (Haff's law,
+            // T ∝ (1 + t/τ)^−2), and a decay that slow can pass the half-run test, whose
+            // errors come from the same drifting batches.
+            Some("no shear to feed a dissipative gas: it cools without a steady state".to_string())
         } else {
             match drift_z {
                 None => Some("too few samples after the transient to test for drift".to_string()),

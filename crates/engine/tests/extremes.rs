@@ -46,6 +46,23 @@ fn conservative_sheared_gas_is_flagged_not_steady() {
     assert!(ratio > 0.0 && ratio < 1.0);
 }
 
+/// Without shear a dissipative gas cools for ever (Haff's law): however slowly its
+/// temperature falls, the run is flagged not steady. This scene's T falls about fourfold over
+/// the measured window, yet the half-run test alone passes it (|z| < 4: its errors come from
+/// the same drifting batches).
+#[test]
+fn homogeneous_cooling_is_flagged_not_steady() {
+    let mut s = scene(500, 0.05, 0.9, -1.0, f64::INFINITY, 0.0);
+    s.collisions = 600.0;
+    s.discard = 100.0;
+    s.seed = 3;
+    let (_, r) = run(&s);
+    assert!(!r.steady);
+    let reason = r.steady_reason.as_deref().unwrap_or("");
+    assert!(reason.contains("cools"), "reason: {reason}");
+    assert!(stat(&r, "T").mean.is_finite());
+}
+
 /// Two spheres in a box: the smallest system runs.
 #[test]
 fn two_spheres_run() {
