@@ -63,6 +63,37 @@ fn homogeneous_cooling_is_flagged_not_steady() {
     assert!(stat(&r, "T").mean.is_finite());
 }
 
+/// μ = 0 exactly is smooth: spins never change, so nothing about them is a property of the
+/// steady state (θ would be the initial θ0 with a zero error bar). θ, θ/(θ+T) and the spins'
+/// distribution statistics are not measured; the translational ones are, and Λ, with spins
+/// uncorrelated with the velocities, is 1/3 (Eq. 16).
+#[test]
+fn smooth_spheres_measure_no_spin_statistics() {
+    let mut s = scene(500, 0.01, 0.9, 0.5, 0.0, 1.0);
+    s.collisions = 400.0;
+    s.discard = 100.0;
+    s.observables = granular_engine::ObservableSet::parse_list(
+        "T,theta,ratio,lambda,kurtosis.Cx,kurtosis.Omz,alpha.Omz",
+    )
+    .unwrap();
+    let (_, r) = run(&s);
+    for name in ["theta", "ratio", "kurtosis.Omz", "alpha.Omz"] {
+        assert!(stat(&r, name).mean.is_nan(), "{name}: {:?}", stat(&r, name));
+    }
+    for name in ["T", "kurtosis.Cx"] {
+        assert!(
+            stat(&r, name).mean.is_finite(),
+            "{name}: {:?}",
+            stat(&r, name)
+        );
+    }
+    let lambda = stat(&r, "lambda");
+    assert!(
+        (lambda.mean - 1.0 / 3.0).abs() < 4.0 * lambda.stderr + 0.01,
+        "Λ = {lambda:?}"
+    );
+}
+
 /// Two spheres in a box: the smallest system runs.
 #[test]
 fn two_spheres_run() {
