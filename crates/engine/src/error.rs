@@ -22,12 +22,14 @@ pub enum SceneError {
         length: f64,
     },
     /// No non-overlapping initial configuration was found.
-    #[error("phi: no non-overlapping initial configuration of {n} spheres at phi = {phi}")]
+    #[error("phi: no non-overlapping initial configuration of {n} spheres at phi = {phi} (their lattice start holds them up to phi = {max:.4})")]
     NoInitialState {
         /// Number of spheres.
         n: usize,
         /// Volume fraction.
         phi: f64,
+        /// The densest start of `n` spheres ([`crate::init::densest_start`]).
+        max: f64,
     },
     /// An observable name that the engine does not know.
     #[error("observables: unknown observable \"{0}\" (known: {known})", known = crate::observables::Observable::names().join(", "))]

@@ -18,6 +18,37 @@ use crate::vec3::{norm2, sub, V3};
 /// Volume fraction above which the lattice start is used.
 const RANDOM_INSERTION_MAX_PHI: f64 = 0.35;
 
+/// The densest start of `n` spheres: the FCC lattice of the smallest `k` with `4k³ ≥ n` sites
+/// has spacing `a = L/k` and fits when its nearest sites, `a/√2` apart, are a diameter apart:
+/// `φ ≤ nπ/(12√2 k³)` (0.7405, close packing, when `n = 4k³`).
+pub fn densest_start(n: usize) -> f64 {
+    let k = lattice_side(n) as f64;
+    n as f64 * std::f64::consts::PI / (12.0 * std::f64::consts::SQRT_2 * k * k * k)
+}
+
+/// Whether an initial state of `n` spheres at `phi` can be built, decided without building
+/// it: random insertion up to [`RANDOM_INSERTION_MAX_PHI`] (falling back on the lattice,
+/// which fits there for all but the smallest `n`), the lattice above.
+pub fn check_start(n: usize, phi: f64) -> Result<(), SceneError> {
+    if phi > RANDOM_INSERTION_MAX_PHI && phi > densest_start(n) * (1.0 - 1e-6) {
+        return Err(SceneError::NoInitialState {
+            n,
+            phi,
+            max: densest_start(n),
+        });
+    }
+    Ok(())
+}
+
+/// Sites per side of the FCC start: the smallest `k` with `4k³ ≥ n`.
+fn lattice_side(n: usize) -> usize {
+    let mut k = 1usize;
+    while 4 * k * k * k < n {
+        k += 1;
+    }
+    k
+}
+
 /// Random non-overlapping positions of `n` unit spheres in the box of edge `l`.
 pub fn positions(
     n: usize,
@@ -35,7 +66,11 @@ pub fn positions(
             return Ok(p);
         }
     }
-    lattice(n, l, rng).ok_or(SceneError::NoInitialState { n, phi })
+    lattice(n, l, rng).ok_or(SceneError::NoInitialState {
+        n,
+        phi,
+        max: densest_start(n),
+    })
 }
 
 /// Random sequential insertion over a grid of `m³` cells (of width `l/m ≥ 1`).
@@ -92,10 +127,7 @@ fn insertion_cells_per_side(n: usize) -> usize {
 
 /// FCC sites of the smallest lattice with at least `n` sites, in random order.
 fn lattice(n: usize, l: f64, rng: &mut Xoshiro256PlusPlus) -> Option<Vec<V3>> {
-    let mut k = 1usize;
-    while 4 * k * k * k < n {
-        k += 1;
-    }
+    let k = lattice_side(n);
     let a = l / k as f64;
     if a / std::f64::consts::SQRT_2 < 1.0 + 1e-9 {
         return None;
@@ -199,6 +231,31 @@ mod tests {
             assert_eq!(p.len(), n);
             assert!(min_distance(&p, l) >= 1.0, "n {n} phi {phi}");
             assert!(p.iter().all(|r| r.iter().all(|&x| (0.0..l).contains(&x))));
+        }
+    }
+
+    /// The check made when a scene is validated agrees with the start itself: just below the
+    /// densest start of `n` spheres the lattice is built (without overlaps), just above it
+    /// is refused; at `n = 4k³` that density is close packing, `π/(3√2)`.
+    #[test]
+    fn the_densest_start_is_where_the_lattice_stops_fitting() {
+        let close_packing = std::f64::consts::PI / (3.0 * std::f64::consts::SQRT_2);
+        assert!((densest_start(4 * 27) - close_packing).abs() < 1e-12);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        for n in [20usize, 32, 100, 108, 250, 500] {
+            let max = densest_start(n);
+            for (phi, fits) in [(max * (1.0 - 1e-4), true), (max * (1.0 + 1e-4), false)] {
+                if phi >= crate::params::PHI_MAX || phi <= RANDOM_INSERTION_MAX_PHI {
+                    continue;
+                }
+                let l = (n as f64 * std::f64::consts::PI / (6.0 * phi)).cbrt();
+                let built = positions(n, l, phi, &mut rng);
+                assert_eq!(check_start(n, phi).is_ok(), fits, "n {n} phi {phi}");
+                assert_eq!(built.is_ok(), fits, "n {n} phi {phi}");
+                if let Ok(p) = built {
+                    assert!(min_distance(&p, l) >= 1.0, "n {n} phi {phi}");
+                }
+            }
         }
     }
 }

@@ -117,6 +117,10 @@ pub const MIN_PER_STAT_CELL: f64 = 8.0;
 
 /// Largest volume fraction accepted: just below close packing `π/(3√2) ≈ 0.7405`.
 pub const PHI_MAX: f64 = 0.74;
+/// Most dilute volume fraction: the automatic cells hold a fixed mean occupancy below
+/// φ = 0.01, so the crossings per collision grow as φ^(−2/3) (57 at φ = 0.001,
+/// docs/performance.md); at φ = 1e-6 some 5 700, and a run would never end much below.
+pub const PHI_MIN: f64 = 1e-6;
 
 impl Scene {
     /// A scene with the paper's defaults for everything but the collision parameters.
@@ -156,8 +160,8 @@ impl Scene {
         if self.n < 2 {
             return Err(bad("n", self.n as f64, "an integer ≥ 2"));
         }
-        if !(self.phi > 0.0 && self.phi < PHI_MAX) {
-            return Err(bad("phi", self.phi, "a number in (0, 0.74)"));
+        if !(self.phi >= PHI_MIN && self.phi < PHI_MAX) {
+            return Err(bad("phi", self.phi, "a number in [1e-6, 0.74)"));
         }
         if !(0.0..=1.0).contains(&self.e) {
             return Err(bad("e", self.e, "a number in [0, 1]"));
@@ -241,6 +245,7 @@ impl Scene {
         if l < 2.0 {
             return Err(SceneError::BoxTooSmall { length: l });
         }
+        crate::init::check_start(self.n, self.phi)?;
         if let Some(w) = self.cell_size {
             if w > l {
                 return Err(bad("cell_size", w, "a number ≤ the box length"));
