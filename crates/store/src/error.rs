@@ -55,6 +55,32 @@ pub enum StoreError {
         supported: i64,
     },
 
+    /// The file is empty, or an SQLite database without any table: not a store yet. Only
+    /// [`crate::Store::open_existing`] refuses it ([`crate::Store::open`] makes it a store). It
+    /// was not modified.
+    #[error(
+        "{}: not a sweep store ({})",
+        path.display(),
+        if *empty { "empty file" } else { "an SQLite database without tables" }
+    )]
+    Uninitialised {
+        /// The file.
+        path: PathBuf,
+        /// Whether the file has no bytes at all (else it is a database without tables).
+        empty: bool,
+    },
+
+    /// The file is a sweep store, but a damaged one: its schema does not match its version
+    /// (an interrupted setup, a tampered file) or [`crate::Store::check_integrity`] found
+    /// corrupt pages. It was not modified.
+    #[error("{}: damaged sweep store: {reason} (file left untouched)", path.display())]
+    Damaged {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, one line.
+        reason: String,
+    },
+
     /// The file could not be opened or set up (missing directory, permissions, corruption…).
     #[error("{}: cannot open store", path.display())]
     Open {
@@ -103,4 +129,71 @@ pub enum StoreError {
     /// Any other SQLite error ("database is locked" after the busy timeout, disk full…).
     #[error(transparent)]
     Sqlite(#[from] rusqlite::Error),
+}
+
+impl StoreError {
+    /// What SQLite said, in one line, for the errors that wrap an SQLite error ([`Open`] and
+    /// [`Sqlite`]): without the text of the statement it refused nor anything after the first
+    /// line. `None` for the other variants.
+    ///
+    /// [`Open`]: StoreError::Open
+    /// [`Sqlite`]: StoreError::Sqlite
+    pub fn sqlite_message(&self) -> Option<String> {
+        match self {
+            StoreError::Open { cause, .. } | StoreError::Sqlite(cause) => {
+                Some(sqlite_message(cause))
+            }
+            _ => None,
+        }
+    }
+
+    /// Whether SQLite found the file corrupt (or no database at all), for the errors that wrap
+    /// an SQLite error: the file is at fault rather than the run.
+    pub fn is_corrupt_file(&self) -> bool {
+        match self {
+            StoreError::Open { cause, .. } | StoreError::Sqlite(cause) => matches!(
+                cause.sqlite_error_code(),
+                Some(rusqlite::ErrorCode::DatabaseCorrupt | rusqlite::ErrorCode::NotADatabase)
+            ),
+            _ => false,
+        }
+    }
+}
+
+/// The first line of what SQLite said, without the SQL of a statement it refused.
+pub(crate) fn sqlite_message(e: &rusqlite::Error) -> String {
+    let text = match e {
+        rusqlite::Error::SqliteFailure(_, Some(msg))
+        | rusqlite::Error::SqlInputError { msg, .. } => msg.clone(),
+        other => other.to_string(),
+    };
+    text.lines()
+        .map(str::trim)
+        .find(|line| !line.is_empty())
+        .unwrap_or("unknown SQLite error")
+        .to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sqlite_messages_are_one_line_without_sql() {
+        let conn = rusqlite::Connection::open_in_memory().unwrap();
+        conn.execute_batch("CREATE TABLE t (x INTEGER);").unwrap();
+        let e = conn
+            .execute_batch("\n-- a comment\nCREATE TABLE t (\n    y INTEGER\n);\n")
+            .unwrap_err();
+        assert_eq!(sqlite_message(&e), "table t already exists");
+        let err = StoreError::Open {
+            path: PathBuf::from("x.db"),
+            cause: e,
+        };
+        assert_eq!(
+            err.sqlite_message().as_deref(),
+            Some("table t already exists")
+        );
+        assert_eq!(StoreError::UnknownSweep("a".into()).sqlite_message(), None);
+    }
 }

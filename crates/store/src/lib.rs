@@ -69,7 +69,7 @@ use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use rusqlite::Connection;
+use rusqlite::{Connection, OpenFlags, MAIN_DB};
 
 pub use checkpoints::{fnv1a64, Checkpoint, CheckpointStatus, NewCheckpoint};
 pub use error::{Result, StoreError};
@@ -106,27 +106,48 @@ impl Store {
     pub fn open(path: impl AsRef<Path>) -> Result<Store> {
         let path = path.as_ref();
         let conn = Connection::open(path).map_err(|e| open_error(path, e))?;
-        Store::init(conn, path.to_path_buf())
+        Store::init(conn, path.to_path_buf(), true)
+    }
+
+    /// Opens the store at `path` like [`Store::open`], but only if it is one already: a
+    /// missing file is an [`StoreError::Open`] error (it is not created), and an empty file or
+    /// an SQLite database without tables is refused with [`StoreError::Uninitialised`],
+    /// without writing to it. An older schema is still brought up to [`SCHEMA_VERSION`].
+    pub fn open_existing(path: impl AsRef<Path>) -> Result<Store> {
+        let path = path.as_ref();
+        // The flags of `Connection::open` without SQLITE_OPEN_CREATE.
+        let flags = OpenFlags::SQLITE_OPEN_READ_WRITE
+            | OpenFlags::SQLITE_OPEN_URI
+            | OpenFlags::SQLITE_OPEN_NO_MUTEX;
+        let conn = Connection::open_with_flags(path, flags).map_err(|e| open_error(path, e))?;
+        Store::init(conn, path.to_path_buf(), false)
     }
 
     /// Opens a private, empty store in memory (for tests and dry runs).
     pub fn open_in_memory() -> Result<Store> {
         let path = PathBuf::from(":memory:");
         let conn = Connection::open_in_memory().map_err(|e| open_error(&path, e))?;
-        Store::init(conn, path)
+        Store::init(conn, path, true)
     }
 
-    fn init(mut conn: Connection, path: PathBuf) -> Result<Store> {
+    fn init(mut conn: Connection, path: PathBuf, create: bool) -> Result<Store> {
         let setup = |conn: &mut Connection| -> Result<()> {
             conn.busy_timeout(BUSY_TIMEOUT)?;
             // Reading the header first detects a non-database before any pragma writes it.
-            migrations::check_identity(conn, &path)?;
+            let found = migrations::check_identity(conn, &path)?;
+            if !create && found != migrations::Found::Store {
+                return Err(StoreError::Uninitialised {
+                    path: path.clone(),
+                    empty: found == migrations::Found::EmptyFile,
+                });
+            }
             enable_wal(conn)?;
             conn.pragma_update(None, "synchronous", "NORMAL")?;
             conn.pragma_update(None, "journal_size_limit", JOURNAL_SIZE_LIMIT)?;
             // Must be set outside a transaction, so before migrating.
             conn.pragma_update(None, "foreign_keys", true)?;
             migrations::migrate(conn, migrations::MIGRATIONS, &path)?;
+            migrations::check_tables(conn, &path)?;
             conn.set_prepared_statement_cache_capacity(64);
             Ok(())
         };
@@ -140,6 +161,53 @@ impl Store {
     /// The path this store was opened with (`:memory:` for [`Store::open_in_memory`]).
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Whether SQLite opened the file read-only (it does so silently when the file is not
+    /// writable): reads work, every write fails with "attempt to write a readonly database".
+    pub fn is_read_only(&self) -> bool {
+        self.conn.is_readonly(MAIN_DB).unwrap_or(false)
+    }
+
+    /// Checks every page of the file with `PRAGMA quick_check`, without writing: corrupt pages
+    /// are a [`StoreError::Damaged`] naming the first problem. Reads the whole file, so it
+    /// takes about as long as reading the file from disk (the page cache makes repeats cheap).
+    pub fn check_integrity(&self) -> Result<()> {
+        let rows = || -> rusqlite::Result<Vec<String>> {
+            let mut stmt = self.conn.prepare("PRAGMA quick_check")?;
+            let rows = stmt.query_map([], |r| r.get::<_, String>(0))?;
+            rows.collect()
+        };
+        let damaged = |reason: String| StoreError::Damaged {
+            path: self.path.clone(),
+            reason,
+        };
+        match rows() {
+            Ok(rows) if rows.len() == 1 && rows[0] == "ok" => Ok(()),
+            Ok(rows) => {
+                // The problems, one a line; the first row starts "*** in database main ***".
+                let problems: Vec<&str> = rows
+                    .iter()
+                    .flat_map(|row| row.lines())
+                    .map(str::trim)
+                    .filter(|line| !line.is_empty() && !line.starts_with("***"))
+                    .collect();
+                Err(damaged(match problems.as_slice() {
+                    [] => "integrity check failed".to_string(),
+                    [one] => one.to_string(),
+                    [first, rest @ ..] => format!("{first} (and {} more problems)", rest.len()),
+                }))
+            }
+            Err(e)
+                if matches!(
+                    e.sqlite_error_code(),
+                    Some(rusqlite::ErrorCode::DatabaseCorrupt | rusqlite::ErrorCode::NotADatabase)
+                ) =>
+            {
+                Err(damaged(error::sqlite_message(&e)))
+            }
+            Err(e) => Err(open_error(&self.path, e)),
+        }
     }
 }
 
@@ -284,6 +352,42 @@ mod tests {
             .pragma_query_value(None, "journal_mode", |r| r.get(0))
             .unwrap();
         assert_eq!(mode, "wal");
+        drop(store);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn open_existing_refuses_what_is_not_a_store_yet_and_leaves_it_alone() {
+        let dir =
+            std::env::temp_dir().join(format!("granular-store-existing-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let missing = dir.join("missing.db");
+        assert!(matches!(
+            Store::open_existing(&missing),
+            Err(StoreError::Open { .. })
+        ));
+        assert!(!missing.exists(), "not created");
+
+        let empty = dir.join("empty.db");
+        std::fs::write(&empty, b"").unwrap();
+        let err = Store::open_existing(&empty).unwrap_err();
+        assert!(
+            matches!(err, StoreError::Uninitialised { empty: true, .. }),
+            "{err:?}"
+        );
+        assert!(
+            err.to_string()
+                .ends_with("empty.db: not a sweep store (empty file)"),
+            "{err}"
+        );
+        assert_eq!(std::fs::read(&empty).unwrap(), b"");
+
+        let store = Store::open(&empty).unwrap();
+        assert!(!store.is_read_only());
+        store.check_integrity().unwrap();
+        drop(store);
+        let store = Store::open_existing(&empty).unwrap();
+        store.check_integrity().unwrap();
         drop(store);
         std::fs::remove_dir_all(&dir).unwrap();
     }

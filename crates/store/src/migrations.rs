@@ -123,27 +123,88 @@ CREATE TABLE curves (
 "#,
 ];
 
+/// What [`check_identity`] found in a file it let through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Found {
+    /// No bytes at all (a new file, or one created empty).
+    EmptyFile,
+    /// An SQLite database without any schema object, nor an application id or version.
+    NoTables,
+    /// A store of this schema version or an older one.
+    Store,
+}
+
 /// Refuses files that are not (yet) stores of a version this code knows, before anything is
-/// written to them. A fresh file (no header, or no schema at all) passes.
-pub(crate) fn check_identity(conn: &mut Connection, path: &Path) -> Result<()> {
+/// written to them, and says what it found in the others. A fresh file (no header, or no
+/// schema at all) passes; a file with our application id whose version and schema disagree
+/// (version 0 with tables: an interrupted or tampered setup; a version without tables) is
+/// damaged, and migrating it would fail half-way or stack a schema on one it cannot see.
+pub(crate) fn check_identity(conn: &mut Connection, path: &Path) -> Result<Found> {
     // One read transaction: another process may be migrating the file right now, and the
-    // three values must come from one snapshot (all before or all after its commit).
+    // values must come from one snapshot (all before or all after its commit).
     let tx = conn.transaction()?;
     let application_id: i32 = tx.pragma_query_value(None, "application_id", |r| r.get(0))?;
     let user_version: i64 = tx.pragma_query_value(None, "user_version", |r| r.get(0))?;
     let tables: i64 = tx.query_row("SELECT count(*) FROM sqlite_master", [], |r| r.get(0))?;
+    let pages: i64 = tx.pragma_query_value(None, "page_count", |r| r.get(0))?;
     tx.commit()?;
     let fresh = application_id == 0 && user_version == 0 && tables == 0;
-    if fresh || (application_id == APPLICATION_ID && user_version >= 0) {
-        check_version(user_version, path)
-    } else {
-        Err(StoreError::NotAStore {
+    if fresh {
+        return Ok(if pages == 0 {
+            Found::EmptyFile
+        } else {
+            Found::NoTables
+        });
+    }
+    if application_id != APPLICATION_ID || user_version < 0 {
+        return Err(StoreError::NotAStore {
             path: path.to_path_buf(),
             application_id,
             user_version,
             tables,
-        })
+        });
     }
+    check_version(user_version, path)?;
+    match (user_version, tables) {
+        // Only our application id set: nothing else was written, as good as fresh.
+        (0, 0) => Ok(Found::NoTables),
+        (0, _) => Err(StoreError::Damaged {
+            path: path.to_path_buf(),
+            reason: format!("user_version 0 but {tables} schema objects"),
+        }),
+        (_, 0) => Err(StoreError::Damaged {
+            path: path.to_path_buf(),
+            reason: format!("user_version {user_version} but no tables"),
+        }),
+        _ => Ok(Found::Store),
+    }
+}
+
+/// Refuses a store that lacks a table of the current schema (after [`migrate`]): its
+/// queries would fail later with "no such table" and the SQL of the query.
+pub(crate) fn check_tables(conn: &Connection, path: &Path) -> Result<()> {
+    for table in [
+        SWEEPS,
+        JOBS,
+        SWEEP_JOBS,
+        CHECKPOINTS,
+        SCALARS,
+        SERIES,
+        CURVES,
+    ] {
+        let n: i64 = conn.query_row(
+            "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = ?1",
+            [table],
+            |r| r.get(0),
+        )?;
+        if n == 0 {
+            return Err(StoreError::Damaged {
+                path: path.to_path_buf(),
+                reason: format!("table {table} is missing"),
+            });
+        }
+    }
+    Ok(())
 }
 
 fn check_version(found: i64, path: &Path) -> Result<()> {
@@ -285,6 +346,56 @@ mod tests {
             )
             .unwrap();
         assert_eq!(half, 0, "the failed migration was rolled back whole");
+    }
+
+    fn identity(conn: &mut Connection) -> Result<Found> {
+        check_identity(conn, Path::new("s.db"))
+    }
+
+    #[test]
+    fn fresh_files_are_told_apart_from_stores() {
+        let mut conn = Connection::open_in_memory().unwrap();
+        assert_eq!(identity(&mut conn).unwrap(), Found::EmptyFile);
+        conn.execute_batch("CREATE TABLE t (x INTEGER); DROP TABLE t;")
+            .unwrap();
+        assert_eq!(identity(&mut conn).unwrap(), Found::NoTables);
+        migrate(&mut conn, MIGRATIONS, Path::new(":memory:")).unwrap();
+        assert_eq!(identity(&mut conn).unwrap(), Found::Store);
+        check_tables(&conn, Path::new("s.db")).unwrap();
+    }
+
+    #[test]
+    fn a_store_whose_version_and_schema_disagree_is_damaged() {
+        let mut conn = Connection::open_in_memory().unwrap();
+        migrate(&mut conn, MIGRATIONS, Path::new(":memory:")).unwrap();
+        conn.pragma_update(None, "user_version", 0).unwrap();
+        let err = identity(&mut conn).unwrap_err();
+        assert!(matches!(err, StoreError::Damaged { .. }), "{err:?}");
+        let text = err.to_string();
+        assert!(
+            text.starts_with("s.db: damaged sweep store: user_version 0 but "),
+            "{text}"
+        );
+        assert_eq!(text.lines().count(), 1, "{text}");
+        assert_eq!(version(&conn), 0, "left alone");
+
+        conn.pragma_update(None, "user_version", 1).unwrap();
+        conn.execute_batch("DROP TABLE curves;").unwrap();
+        let err = check_tables(&conn, Path::new("s.db")).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "s.db: damaged sweep store: table curves is missing (file left untouched)"
+        );
+
+        let mut bare = Connection::open_in_memory().unwrap();
+        bare.pragma_update(None, "application_id", APPLICATION_ID)
+            .unwrap();
+        assert_eq!(identity(&mut bare).unwrap(), Found::NoTables);
+        bare.pragma_update(None, "user_version", 1).unwrap();
+        assert!(matches!(
+            identity(&mut bare),
+            Err(StoreError::Damaged { .. })
+        ));
     }
 
     #[test]

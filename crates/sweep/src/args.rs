@@ -63,19 +63,34 @@ pub struct RunArgs {
     #[command(flatten)]
     pub db: DbArgs,
     /// Jobs run at once, each on its own thread [default: the number of cores].
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", allow_negative_numbers = true)]
     pub workers: Option<usize>,
     /// Wall seconds between checkpoints of a running job (taken at the engine's next
     /// synchronisation point); 0 checkpoints at every one.
-    #[arg(long, value_name = "SECONDS", default_value_t = 30.0)]
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        default_value_t = 30.0,
+        allow_negative_numbers = true
+    )]
     pub checkpoint_every: f64,
     /// A running job whose heartbeat is older than this many seconds belongs to a dead
     /// process and is taken over. At least 5; keep it well above the 1 s heartbeat of
     /// every process sharing the store.
-    #[arg(long, value_name = "SECONDS", default_value_t = 60.0)]
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        default_value_t = 60.0,
+        allow_negative_numbers = true
+    )]
     pub stale_after: f64,
     /// Attempts (starts, including takeovers after a crash) before a job is failed for good.
-    #[arg(long, value_name = "N", default_value_t = 3)]
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 3,
+        allow_negative_numbers = true
+    )]
     pub max_attempts: u32,
 }
 
@@ -129,7 +144,7 @@ pub struct PlotArgs {
     #[arg(long, value_name = "PARAM")]
     pub by: Option<String>,
     /// The job whose curve to draw (ids as in `sweep export`).
-    #[arg(long, value_name = "ID")]
+    #[arg(long, value_name = "ID", allow_negative_numbers = true)]
     pub job: Option<i64>,
     /// Only jobs whose parameter KEY equals VALUE (repeatable).
     #[arg(long = "where", value_name = "KEY=VALUE")]
@@ -173,7 +188,12 @@ pub struct DemoArgs {
     #[arg(long, value_name = "GRID.json")]
     pub grid: Option<PathBuf>,
     /// Jobs run at once.
-    #[arg(long, value_name = "K", default_value_t = 2)]
+    #[arg(
+        long,
+        value_name = "K",
+        default_value_t = 2,
+        allow_negative_numbers = true
+    )]
     pub workers: usize,
     #[command(flatten)]
     pub db: DbArgs,
@@ -187,21 +207,21 @@ pub struct BenchArgs {
     #[arg(long, default_value = "all")]
     pub scene: String,
     /// Particle counts, comma-separated.
-    #[arg(long, value_delimiter = ',', default_values_t = [1000usize, 8000, 64000])]
+    #[arg(long, value_delimiter = ',', default_values_t = [1000usize, 8000, 64000], allow_negative_numbers = true)]
     pub n: Vec<usize>,
     /// Collisions per particle run before timing starts.
-    #[arg(long, default_value_t = 50.0)]
+    #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
     pub warmup: f64,
     /// Collisions per particle timed in each round.
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
     pub measure: f64,
     /// Timed rounds of every scene and N, taken in turn (one round of each, then the next):
     /// the figures are their medians, so a noisy spell of the machine spoils one round, not the
     /// figure.
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true)]
     pub rounds: usize,
     /// Seed of the initial states.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Neighbour grid under shear: auto (co-moving cells for large boxes), lab (cells fixed
     /// in the box) or comoving (cells moving with the mean flow).

@@ -1,6 +1,13 @@
 //! Opening the store of `--db`, with the refusals of the store (not a database, another
-//! application's database, a newer schema) turned into usage errors: one line, exit 2, the
-//! file untouched.
+//! application's database, a newer schema, an empty file where a store must exist, a damaged
+//! store) turned into usage errors: one line naming the file, exit 2, the file untouched.
+//!
+//! Every command also refuses a store with corrupt pages (`PRAGMA quick_check`, which reads
+//! every page once: a reading command would otherwise answer from what it can still read, a
+//! query over a damaged `jobs` table with "0 done jobs"); a store stays small, since the
+//! checkpoints of finished jobs are deleted. The commands that write (`plan`, `run`) also
+//! refuse a store they cannot write to; the others read it. An SQLite error met later is
+//! named with the file by `main` ([`store_failure`]).
 
 use std::path::Path;
 
@@ -9,12 +16,15 @@ use granular_store::{Store, StoreError};
 
 use crate::error::UsageError;
 
-/// Opens the store, creating it if missing (`sweep plan`).
+/// Opens the store, creating it if missing or empty (`sweep plan`), for writing.
 pub fn open_or_create(path: &Path) -> Result<Store> {
-    Store::open(path).map_err(classify)
+    let store = sound(Store::open(path).map_err(classify)?)?;
+    refuse_read_only(&store)?;
+    Ok(store)
 }
 
-/// Opens an existing store; a missing file is a usage error rather than a new empty store.
+/// Opens an existing store; a missing or empty file, or an SQLite database without tables, is
+/// a usage error rather than a new empty store (and is left as it was).
 pub fn open_existing(path: &Path) -> Result<Store> {
     if !path.exists() {
         return Err(UsageError(format!(
@@ -24,7 +34,45 @@ pub fn open_existing(path: &Path) -> Result<Store> {
         ))
         .into());
     }
-    Store::open(path).map_err(classify)
+    sound(Store::open_existing(path).map_err(classify)?)
+}
+
+/// [`open_existing`] for a command that writes (`sweep run`).
+pub fn open_existing_for_writing(path: &Path) -> Result<Store> {
+    let store = open_existing(path)?;
+    refuse_read_only(&store)?;
+    Ok(store)
+}
+
+/// An error of an SQLite call made after the store was opened, as `main` prints it: the file
+/// named, SQLite's message in one line, and whether the file is at fault (corrupt: bad input,
+/// exit 2) rather than the run (a locked database, a full disk: exit 1).
+pub fn store_failure(path: &Path, e: &anyhow::Error) -> Option<(String, bool)> {
+    let store = e.chain().find_map(|c| c.downcast_ref::<StoreError>())?;
+    let said = store.sqlite_message()?;
+    Some((
+        format!("{}: {said}", path.display()),
+        store.is_corrupt_file(),
+    ))
+}
+
+/// Refuses, for a command that writes, a store that SQLite opened read-only (every write
+/// would fail).
+fn refuse_read_only(store: &Store) -> Result<()> {
+    if store.is_read_only() {
+        return Err(UsageError(format!(
+            "{}: store is read-only (cannot write to it; file left untouched)",
+            store.path().display()
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+/// Refuses a store with corrupt pages.
+fn sound(store: Store) -> Result<Store> {
+    store.check_integrity().map_err(classify)?;
+    Ok(store)
 }
 
 /// A store error of a `--sweep NAME` query: an unknown name is a usage error listing the
@@ -46,12 +94,32 @@ pub fn sweep_error(store: &Store, e: StoreError) -> anyhow::Error {
     }
 }
 
+/// A refusal of the file becomes a usage error of one line; what SQLite said is cut to its
+/// first line (it may quote a whole statement).
 fn classify(e: StoreError) -> anyhow::Error {
-    match e {
+    let message = match e {
+        StoreError::Uninitialised { ref path, .. } => format!(
+            "{e}; plan a sweep first (sweep plan GRID.json --db {})",
+            path.display()
+        ),
         StoreError::NotADatabase { .. }
         | StoreError::NotAStore { .. }
-        | StoreError::NewerSchema { .. } => UsageError(e.to_string()).into(),
-        StoreError::Open { ref cause, .. } => UsageError(format!("{e}: {cause}")).into(),
-        other => other.into(),
-    }
+        | StoreError::NewerSchema { .. }
+        | StoreError::Damaged { .. } => e.to_string(),
+        StoreError::Open { .. } => {
+            let cause = e.sqlite_message().unwrap_or_default();
+            format!("{e}: {cause}")
+        }
+        other => return other.into(),
+    };
+    UsageError(first_line(&message)).into()
+}
+
+/// The first line of `text` (a message must never spill onto more lines).
+fn first_line(text: &str) -> String {
+    text.lines()
+        .next()
+        .unwrap_or_default()
+        .trim_end()
+        .to_string()
 }

@@ -22,17 +22,20 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
             plan::parse("sweeps/quick.json (built in)", QUICK)?,
         ),
     };
-    plan::store(&text, &planned, &args.db.db)?;
     let db = || DbArgs {
         db: args.db.db.clone(),
     };
-    let ran = run::run(&RunArgs {
+    let run_args = RunArgs {
         db: db(),
         workers: Some(args.workers),
         checkpoint_every: 30.0,
         stale_after: 60.0,
         max_attempts: 3,
-    })?;
+    };
+    // A bad flag writes nothing: checked before the plan goes into the store.
+    run::check(&run_args)?;
+    plan::store(&text, &planned, &args.db.db)?;
+    let ran = run::run(&run_args)?;
     if ran != ExitCode::SUCCESS {
         return Ok(ran);
     }

@@ -17,7 +17,12 @@ impl UsageError {
                 expected,
             } => UsageError(format!(
                 "invalid value '{value}' for --{}: expected {expected}",
-                field.replace('_', "-")
+                // The scene's `targets` are given one `--target` at a time.
+                if *field == "targets" {
+                    "target".to_string()
+                } else {
+                    field.replace('_', "-")
+                }
             )),
             _ => UsageError(e.to_string()),
         }

@@ -96,6 +96,9 @@ pub fn required_fields() -> Vec<String> {
 /// Reads a grid file's text; the error says where and what is wrong.
 pub fn parse(text: &str) -> Result<RawGrid, String> {
     let value: Value = serde_json::from_str(text).map_err(|e| format!("not valid JSON: {e}"))?;
+    if let Some(path) = repeated_key(text) {
+        return Err(format!("{path}: given twice; give each field once"));
+    }
     let Value::Object(top) = value else {
         return Err(format!(
             "expected a JSON object with \"version\", \"name\", \"base\" and \"grid\", got {}",
@@ -363,6 +366,90 @@ pub fn shown(v: &Value) -> String {
     }
 }
 
+/// The path (`base.e`) of the first key that an object of `text` (valid JSON) repeats:
+/// `serde_json` keeps the last of them, and a grid file would silently lose the first.
+fn repeated_key(text: &str) -> Option<String> {
+    use serde::de::{DeserializeSeed, Deserializer, MapAccess, SeqAccess, Visitor};
+    use std::fmt;
+
+    /// Walks one value; `path` is where it sits, `found` takes the first repeated key.
+    struct Walk<'a> {
+        path: String,
+        found: &'a mut Option<String>,
+    }
+    impl<'de> DeserializeSeed<'de> for Walk<'_> {
+        type Value = ();
+        fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+            d.deserialize_any(self)
+        }
+    }
+    impl<'de> Visitor<'de> for Walk<'_> {
+        type Value = ();
+        fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+            f.write_str("any JSON value")
+        }
+        fn visit_bool<E>(self, _: bool) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_i64<E>(self, _: i64) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_u64<E>(self, _: u64) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_f64<E>(self, _: f64) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_str<E>(self, _: &str) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_unit<E>(self) -> Result<(), E> {
+            Ok(())
+        }
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+            let mut k = 0;
+            loop {
+                let path = format!("{}[{k}]", self.path);
+                let walk = Walk {
+                    path,
+                    found: &mut *self.found,
+                };
+                if seq.next_element_seed(walk)?.is_none() {
+                    return Ok(());
+                }
+                k += 1;
+            }
+        }
+        fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+            let mut seen = std::collections::HashSet::new();
+            while let Some(key) = map.next_key::<String>()? {
+                let path = if self.path.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{}.{key}", self.path)
+                };
+                if !seen.insert(key) && self.found.is_none() {
+                    *self.found = Some(path.clone());
+                }
+                map.next_value_seed(Walk {
+                    path,
+                    found: &mut *self.found,
+                })?;
+            }
+            Ok(())
+        }
+    }
+    let mut found = None;
+    let mut de = serde_json::Deserializer::from_str(text);
+    let walk = Walk {
+        path: String::new(),
+        found: &mut found,
+    };
+    // The text parsed as JSON already; a failure here can only be one of its limits.
+    walk.deserialize(&mut de).ok()?;
+    found
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -449,6 +536,10 @@ mod tests {
                 "targets.vdf: not a scalar observable",
             ),
             (r#""extra": 1"#, "extra: unknown field"),
+            (
+                r#""base": {"e": 0.9, "e": 0.5}"#,
+                "base.e: given twice; give each field once",
+            ),
         ];
         for (body, want) in cases {
             let err = grid(body).unwrap_err();

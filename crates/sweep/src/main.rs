@@ -32,13 +32,17 @@ mod worker;
 
 use std::process::ExitCode;
 
+use clap::error::ErrorKind;
 use clap::Parser;
 
 use crate::args::{Cli, Command};
 use crate::error::UsageError;
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return parse_error(&e),
+    };
     let result = match &cli.command {
         Command::Sim(a) => sim::run(a).map(|()| ExitCode::SUCCESS),
         Command::Bench(a) => bench::run(a).map(|()| ExitCode::SUCCESS),
@@ -58,6 +62,15 @@ fn main() -> ExitCode {
                     return ExitCode::SUCCESS;
                 }
             }
+            // An SQLite error met after the store was opened: named with the file, in one
+            // line; a corrupt file is bad input.
+            if let Some((said, corrupt)) = db_of(&cli.command)
+                .filter(|_| e.downcast_ref::<UsageError>().is_none())
+                .and_then(|path| db::store_failure(path, &e))
+            {
+                eprintln!("error: {said}");
+                return ExitCode::from(if corrupt { 2 } else { 1 });
+            }
             eprintln!("error: {e:#}");
             if e.downcast_ref::<UsageError>().is_some() {
                 ExitCode::from(2)
@@ -65,5 +78,67 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         }
+    }
+}
+
+/// The store file of a command, if it has one.
+fn db_of(command: &Command) -> Option<&std::path::Path> {
+    let db = match command {
+        Command::Sim(_) | Command::Bench(_) => return None,
+        Command::Plan(a) => &a.db,
+        Command::Run(a) => &a.db,
+        Command::Status(a) => &a.db,
+        Command::Query(a) => &a.db,
+        Command::Plot(a) => &a.db,
+        Command::Export(a) => &a.db,
+        Command::Demo(a) => &a.db,
+    };
+    Some(&db.db)
+}
+
+/// A flag the parser refused, said in one line (exit status 2), like every other bad input:
+/// clap's message without its usage block and tips, the missing arguments joined onto it.
+/// Help and version are printed whole (and the help when no command is given, exit 2).
+fn parse_error(e: &clap::Error) -> ExitCode {
+    match e.kind() {
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+        // `sweep` alone: the help, as an error.
+        ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            let _ = e.print();
+            return ExitCode::from(2);
+        }
+        _ => {}
+    }
+    eprintln!("{}", one_line(&e.to_string()));
+    ExitCode::from(2)
+}
+
+/// The lines of a clap message before its usage block, without tips, joined by spaces.
+fn one_line(message: &str) -> String {
+    message
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .filter(|l| !l.is_empty() && !l.starts_with("tip:"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::one_line;
+
+    #[test]
+    fn parser_messages_become_one_line() {
+        let missing = "error: the following required arguments were not provided:\n  --by <PARAM>\n\nUsage: sweep query --by <PARAM> <STAT>\n\nFor more information, try '--help'.\n";
+        assert_eq!(
+            one_line(missing),
+            "error: the following required arguments were not provided: --by <PARAM>"
+        );
+        let tip = "error: unexpected argument '-x' found\n\n  tip: to pass '-x' as a value, use '-- -x'\n\nUsage: sweep run [OPTIONS]\n";
+        assert_eq!(one_line(tip), "error: unexpected argument '-x' found");
     }
 }

@@ -53,6 +53,9 @@ pub struct Plan {
     pub jobs: Vec<PlannedJob>,
 }
 
+/// Most jobs one grid file may plan (points × replicas).
+pub const MAX_JOBS: u64 = 1_000_000;
+
 /// Checks and expands a structurally checked grid.
 pub fn expand(raw: &RawGrid) -> Result<Plan, String> {
     let template = scene_template();
@@ -93,6 +96,29 @@ pub fn expand(raw: &RawGrid) -> Result<Plan, String> {
         }
     }
 
+    // Counted before anything is expanded: a typo of a few digits must not fill the memory.
+    let count = raw
+        .axes
+        .iter()
+        .try_fold(raw.replicas, |c, a| c.checked_mul(a.len() as u64))
+        .filter(|&c| c <= MAX_JOBS);
+    if count.is_none() {
+        let points = raw
+            .axes
+            .iter()
+            .map(|a| a.len().to_string())
+            .collect::<Vec<_>>()
+            .join(" × ");
+        let points = if points.is_empty() {
+            "1".into()
+        } else {
+            points
+        };
+        return Err(format!(
+            "replicas: {} × grid points ({points}) make more than {MAX_JOBS} jobs, the most one plan takes",
+            plural(raw.replicas, "replica")
+        ));
+    }
     // (scene object, the list values that made it)
     let mut points: Vec<(Map<String, Value>, Vec<String>)> = vec![(reference, Vec::new())];
     for axis in &raw.axes {

@@ -127,7 +127,8 @@ fn render(out: &Path, draw: impl FnOnce(Root<'_>) -> Result<()>) -> Result<()> {
         svg.into_bytes()
     };
     let tmp = out.with_extension("partial");
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", tmp.display()))?;
+    // Written beside the figure and renamed onto it; a failure names the figure.
+    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", out.display()))?;
     std::fs::rename(&tmp, out).with_context(|| format!("writing {}", out.display()))?;
     Ok(())
 }
@@ -354,7 +355,20 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
 
 fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
     let store = db::open_existing(&a.db.db)?;
-    let curves = store.curves(job)?;
+    if store.job(job)?.is_none() {
+        return Err(UsageError(format!(
+            "--job: no job {} in {} (ids as in `sweep export`)",
+            job.0,
+            a.db.db.display()
+        ))
+        .into());
+    }
+    // The `run` record sits among the curves in the store, but is no curve.
+    let curves: Vec<_> = store
+        .curves(job)?
+        .into_iter()
+        .filter(|c| c.name != crate::outcome::RUN_CURVE)
+        .collect();
     let names: Vec<String> = curves.iter().map(|c| c.name.clone()).collect();
     let stored = curves.into_iter().find(|c| c.name == a.what).ok_or_else(|| {
         UsageError(format!(

@@ -60,7 +60,24 @@ fn parse_filter(text: &str) -> Result<(String, Param), UsageError> {
     let (key, value) = text
         .split_once('=')
         .ok_or_else(|| UsageError::flag("where", format!("expected KEY=VALUE, got \"{text}\"")))?;
-    Ok((param_name("where", key.trim())?, Param::parse(value)))
+    let key = param_name("where", key.trim())?;
+    let value = Param::parse(value);
+    // A numeric parameter (a number, or `auto` for the engine's choice) takes no word, and
+    // NaN equals nothing: either would match no job and say only that.
+    let template = crate::scene::params(&granular_engine::Scene::new(2, 0.01, 1.0, -1.0, 0.0));
+    let numeric = matches!(template.get(&key), Some(Param::Num(_) | Param::Auto));
+    let bad = match &value {
+        Param::Text(_) => numeric,
+        Param::Num(x) => x.is_nan(),
+        Param::Auto => matches!(template.get(&key), Some(Param::Num(_))),
+    };
+    if bad {
+        return Err(UsageError::flag(
+            "where",
+            format!("{text}: {key} takes a number"),
+        ));
+    }
+    Ok((key, value))
 }
 
 /// One done job's contribution.
@@ -154,7 +171,9 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
         let entry = by_job.entry(row.job).or_insert((None, false));
         if row.scalar.name == "steady" {
             entry.1 = row.scalar.mean == 1.0;
-        } else if row.scalar.name == args.stat {
+        }
+        // `steady` is both every row's flag and, asked for, the statistic itself.
+        if row.scalar.name == args.stat {
             let Ok(scene) = parse_stored(&row.scene) else {
                 continue;
             };

@@ -30,6 +30,12 @@ pub fn scene_of(a: &SimArgs) -> Result<Scene, UsageError> {
                 "invalid value '{t}' for --target: {value} is not a number"
             ))
         })?;
+        if granular_engine::Observable::from_name(name).is_err() {
+            return Err(UsageError(format!(
+                "invalid value '{t}' for --target: unknown observable \"{name}\" (known: {})",
+                granular_engine::Observable::names().join(", ")
+            )));
+        }
         targets.insert(name.to_string(), v);
     }
     let vdf_reference = if a.vdf_reference == "cells" {

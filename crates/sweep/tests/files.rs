@@ -108,7 +108,17 @@ mod run_flags {
         dir.write("g.json", &grid("g", 100, 400, "0.1", 1));
         dir.ok(&["plan", "g.json"]);
         let cases: &[(&[&str], &str)] = &[
-            (&["--workers", "0"], "error: --workers: expected at least 1, got 0\n"),
+            (&["--workers", "0"], "error: --workers: expected 1 to 1024, got 0\n"),
+            (&["--workers", "100000"], "error: --workers: expected 1 to 1024, got 100000\n"),
+            (
+                &["--workers", "-1"],
+                "error: invalid value '-1' for '--workers <K>': invalid digit found in string\n",
+            ),
+            (
+                &["--workers", "abc"],
+                "error: invalid value 'abc' for '--workers <K>': invalid digit found in string\n",
+            ),
+            (&["--bogus"], "error: unexpected argument '--bogus' found\n"),
             (
                 &["--stale-after", "2"],
                 "error: --stale-after: expected a number of seconds ≥ 5 (heartbeats come every 1 s), got 2\n",
@@ -128,5 +138,124 @@ mod run_flags {
             1,
             "nothing ran"
         );
+    }
+}
+
+// Input that used to be taken, or said in many lines: each is now one line, exit status 2, and
+// nothing written.
+mod refused {
+    use super::*;
+
+    /// One line on stderr, exit status 2.
+    fn refused(run: &util::Run) {
+        assert_eq!(run.code, Some(2), "{run}");
+        assert_eq!(run.stderr.lines().count(), 1, "{run}");
+    }
+
+    #[test]
+    fn demo_with_a_bad_flag_plans_nothing() {
+        let dir = Dir::new("demo-flag");
+        let run = dir.sweep(&["demo", "--workers", "0"]);
+        refused(&run);
+        assert!(run.stderr.contains("--workers"), "{run}");
+        assert!(
+            !has_store(&dir),
+            "the demo planned before checking its flags"
+        );
+    }
+
+    #[test]
+    fn parser_errors_are_one_line() {
+        let dir = Dir::new("parser-lines");
+        for args in [
+            &["query", "lambda"][..],
+            &["bench", "--warmup", "-1"],
+            &["plot", "vdf", "--job", "-1", "-o", "x.svg"],
+            &["frobnicate"],
+        ] {
+            let run = dir.sweep(args);
+            refused(&run);
+        }
+        let run = dir.sweep(&["query", "lambda"]);
+        assert_eq!(
+            run.stderr,
+            "error: the following required arguments were not provided: --by <PARAM>\n"
+        );
+        assert!(!has_store(&dir));
+    }
+
+    #[test]
+    fn grids_the_engine_cannot_start_or_finish_are_refused_at_plan() {
+        let dir = Dir::new("plan-limits");
+        let base = grid("g", 100, 400, "0.1", 1);
+        let cases = [
+            (
+                base.replace(r#""phi": 0.01"#, r#""phi": 0.7"#),
+                "phi: no non-overlapping initial configuration of 100 spheres at phi = 0.7 \
+                 (their lattice start holds them up to phi = 0.6856)",
+            ),
+            (
+                base.replace(r#""phi": 0.01"#, r#""phi": 1e-300"#),
+                "base.phi: expected a number in [1e-6, 0.74), got 1e-300",
+            ),
+            (
+                base.replace(r#""replicas": 1"#, r#""replicas": 1000000000"#),
+                "replicas: 1000000000 replicas × grid points (1) make more than 1000000 jobs",
+            ),
+            (
+                base.replace(r#""e": 0.9"#, r#""e": 0.9, "e": 0.5"#),
+                "base.e: given twice; give each field once",
+            ),
+        ];
+        for (text, want) in cases {
+            dir.write("g.json", &text);
+            let run = dir.sweep(&["plan", "g.json"]);
+            refused(&run);
+            assert!(run.stderr.contains(want), "want {want}\n{run}");
+            assert!(!has_store(&dir));
+        }
+    }
+
+    #[test]
+    fn bad_filters_jobs_and_targets_are_named() {
+        let dir = Dir::new("named");
+        dir.write("g.json", &grid("g", 100, 200, "0.1", 1));
+        dir.ok(&["plan", "g.json"]);
+        dir.ok(&["run", "--workers", "1"]);
+        let before = std::fs::read(dir.file("sweep.db")).unwrap();
+        let cases: [(&[&str], &str); 5] = [
+            (
+                &["query", "lambda", "--by", "mu", "--where", "e=abc"],
+                "error: --where: e=abc: e takes a number\n",
+            ),
+            (
+                &["query", "lambda", "--by", "mu", "--where", "mu=nan"],
+                "error: --where: mu=nan: mu takes a number\n",
+            ),
+            (
+                &["plot", "vdf", "--job", "99", "-o", "x.svg"],
+                "error: --job: no job 99 in sweep.db (ids as in `sweep export`)\n",
+            ),
+            (
+                &["sim", "--target", "lambda=-1"],
+                "error: invalid value '-1' for --target: expected a standard error > 0\n",
+            ),
+            (
+                &["sim", "--target", "bogus=1"],
+                "error: invalid value 'bogus=1' for --target: unknown observable \"bogus\"",
+            ),
+        ];
+        for (args, want) in cases {
+            let run = dir.sweep(args);
+            refused(&run);
+            assert!(run.stderr.starts_with(want), "want {want}\n{run}");
+        }
+        assert!(!dir.file("x.svg").exists());
+        assert_eq!(std::fs::read(dir.file("sweep.db")).unwrap(), before);
+        // `steady`, every row's flag, can also be asked for as the statistic.
+        let steady = dir.ok(&["query", "steady", "--by", "mu", "--format", "csv"]);
+        let rows: Vec<&str> = steady.stdout.lines().collect();
+        assert_eq!(rows.len(), 2, "{steady}");
+        assert!(rows[1].starts_with("0.1,"), "{steady}");
     }
 }

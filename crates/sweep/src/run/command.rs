@@ -35,6 +35,9 @@ use crate::worker;
 pub const TICK: Duration = Duration::from_secs(1);
 /// Smallest `--stale-after`: several heartbeats, so a live job is never taken over.
 pub const MIN_STALE_AFTER: f64 = 5.0;
+/// Most `--workers`: a thread each; far more than any machine has cores, and far fewer than
+/// the threads a process may start.
+pub const MAX_WORKERS: usize = 1024;
 
 /// The checked flags.
 pub struct Settings {
@@ -51,7 +54,10 @@ pub struct Settings {
 impl Settings {
     fn from_args(a: &RunArgs) -> Result<Settings, UsageError> {
         let workers = match a.workers {
-            Some(0) => return Err(UsageError::flag("workers", "expected at least 1, got 0")),
+            Some(k) if !(1..=MAX_WORKERS).contains(&k) => {
+                let msg = format!("expected 1 to {MAX_WORKERS}, got {k}");
+                return Err(UsageError::flag("workers", msg));
+            }
             Some(k) => k,
             None => std::thread::available_parallelism().map_or(1, |n| n.get()),
         };
@@ -83,10 +89,16 @@ impl Settings {
     }
 }
 
+/// The flags of `sweep run` checked, as `run` checks them, before anything is written
+/// (`sweep demo` plans into the store first).
+pub fn check(args: &RunArgs) -> Result<(), UsageError> {
+    Settings::from_args(args).map(|_| ())
+}
+
 /// `sweep run`.
 pub fn run(args: &RunArgs) -> Result<ExitCode> {
     let settings = Settings::from_args(args)?;
-    let store = db::open_existing(&args.db.db)?;
+    let store = db::open_existing_for_writing(&args.db.db)?;
     let (tx, rx) = mpsc::channel();
     signals::listen(tx.clone()).context("cannot install the Ctrl-C handler")?;
     let mut slots = Vec::with_capacity(settings.workers);

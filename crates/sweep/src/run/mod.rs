@@ -4,4 +4,4 @@ mod command;
 mod coordinator;
 mod handle;
 
-pub use command::run;
+pub use command::{check, run};

@@ -1,0 +1,203 @@
+//! Store files that `sweep` cannot use, through the real binary: an empty file or an SQLite
+//! database without tables where a store must exist, a damaged store (our application id,
+//! version 0, tables present), a read-only store (for the commands that write) and a store
+//! with a corrupt page. Each gives one line naming the file, exit status 2, and leaves the file
+//! byte for byte as it was.
+
+mod util;
+
+use std::path::Path;
+use std::process::Command;
+
+use util::{grid, Dir, Run};
+
+/// The commands that read a store or expect one to exist.
+const EXISTING: &[&[&str]] = &[
+    &["status"],
+    &["query", "lambda", "--by", "mu"],
+    &["export"],
+    &["plot", "lambda", "--by", "mu", "-o", "fig.svg"],
+    &["run", "--workers", "1"],
+];
+
+/// A directory with a grid file `g.json` of two tiny jobs.
+fn dir_with_grid(name: &str) -> Dir {
+    let dir = Dir::new(name);
+    dir.write("g.json", &grid("g", 100, 400, "0.1, 1", 1));
+    dir
+}
+
+/// A directory with a planned store `sweep.db`, its WAL folded into the file.
+fn planned(name: &str) -> Dir {
+    let dir = dir_with_grid(name);
+    dir.ok(&["plan", "g.json"]);
+    assert!(!dir.file("sweep.db-wal").exists(), "plan left a WAL behind");
+    dir
+}
+
+fn bytes(dir: &Dir) -> Vec<u8> {
+    std::fs::read(dir.file("sweep.db")).expect("read the store file")
+}
+
+/// Exit status 2, one line on stderr that names the file and says `what`.
+#[track_caller]
+fn assert_refused(run: &Run, what: &str) {
+    assert_eq!(run.code, Some(2), "{run}");
+    assert_eq!(run.stderr.lines().count(), 1, "{run}");
+    assert!(run.stderr.ends_with('\n'), "{run}");
+    assert!(run.stderr.starts_with("error: sweep.db: "), "{run}");
+    assert!(run.stderr.contains(what), "wanted {what:?}:\n{run}");
+}
+
+/// Runs every command of `commands` and requires each to refuse the store, leaving its bytes
+/// and the rest of the directory as they were.
+#[track_caller]
+fn assert_all_refused(dir: &Dir, commands: &[&[&str]], what: &str) {
+    let before = bytes(dir);
+    for args in commands {
+        let run = dir.sweep(args);
+        assert_refused(&run, what);
+        assert!(
+            bytes(dir) == before,
+            "sweep {args:?} changed the store file"
+        );
+    }
+    assert!(!dir.file("fig.svg").exists(), "a figure was drawn");
+}
+
+#[test]
+fn an_empty_file_is_not_turned_into_a_store() {
+    let dir = dir_with_grid("store-files-empty");
+    dir.write("sweep.db", "");
+    assert_all_refused(&dir, EXISTING, "not a sweep store (empty file)");
+    let run = dir.sweep(&["status"]);
+    assert_eq!(
+        run.stderr,
+        "error: sweep.db: not a sweep store (empty file); plan a sweep first \
+         (sweep plan GRID.json --db sweep.db)\n"
+    );
+    assert!(bytes(&dir).is_empty());
+    // Planning is what makes a store, an empty file included.
+    dir.ok(&["plan", "g.json"]);
+    dir.ok(&["status"]);
+}
+
+#[test]
+fn an_sqlite_file_without_tables_is_not_turned_into_a_store() {
+    let dir = dir_with_grid("store-files-no-tables");
+    let raw = dir.raw();
+    raw.execute_batch("CREATE TABLE t (x INTEGER); DROP TABLE t;")
+        .unwrap();
+    drop(raw);
+    assert!(!bytes(&dir).is_empty());
+    assert_all_refused(
+        &dir,
+        EXISTING,
+        "not a sweep store (an SQLite database without tables); plan a sweep first",
+    );
+}
+
+#[test]
+fn a_store_with_version_0_and_tables_is_refused_as_damaged_in_one_line() {
+    let dir = planned("store-files-version-0");
+    let raw = dir.raw();
+    raw.pragma_update(None, "user_version", 0).unwrap();
+    drop(raw);
+    assert!(!dir.file("sweep.db-wal").exists());
+    let mut commands = EXISTING.to_vec();
+    commands.push(&["plan", "g.json"]);
+    assert_all_refused(&dir, &commands, "damaged sweep store: user_version 0 but ");
+    let run = dir.sweep(&["status"]);
+    assert!(!run.stderr.contains("CREATE TABLE"), "{run}");
+}
+
+/// Makes a file read-only for this process until dropped: `chmod a-w`, or `chattr +i` when
+/// that does not stop this process (root). `None` when neither does.
+struct ReadOnly<'a>(&'a Path, bool);
+
+impl<'a> ReadOnly<'a> {
+    fn new(path: &'a Path) -> Option<ReadOnly<'a>> {
+        let writable = || std::fs::OpenOptions::new().write(true).open(path).is_ok();
+        let mut perms = std::fs::metadata(path).unwrap().permissions();
+        perms.set_readonly(true);
+        std::fs::set_permissions(path, perms).unwrap();
+        let mut guard = ReadOnly(path, false);
+        if writable() {
+            guard.1 = Command::new("chattr")
+                .arg("+i")
+                .arg(path)
+                .status()
+                .is_ok_and(|s| s.success());
+            if writable() {
+                return None;
+            }
+        }
+        Some(guard)
+    }
+}
+
+impl Drop for ReadOnly<'_> {
+    fn drop(&mut self) {
+        if self.1 {
+            let _ = Command::new("chattr").arg("-i").arg(self.0).status();
+        }
+        if let Ok(meta) = std::fs::metadata(self.0) {
+            let mut perms = meta.permissions();
+            #[allow(
+                clippy::permissions_set_readonly_false,
+                reason = "undoing set_readonly"
+            )]
+            perms.set_readonly(false);
+            let _ = std::fs::set_permissions(self.0, perms);
+        }
+    }
+}
+
+#[test]
+fn a_read_only_store_is_refused_with_its_name() {
+    let dir = planned("store-files-read-only");
+    let before = bytes(&dir);
+    let path = dir.file("sweep.db");
+    let Some(guard) = ReadOnly::new(&path) else {
+        eprintln!("skipped: cannot make {} read-only here", path.display());
+        return;
+    };
+    let run = dir.sweep(&["run", "--workers", "1"]);
+    assert_refused(&run, "store is read-only");
+    // It can still be read.
+    let status = dir.sweep(&["status"]);
+    assert_eq!(status.code, Some(0), "{status}");
+    drop(guard);
+    assert!(bytes(&dir) == before, "the store file changed");
+    assert_eq!(
+        dir.store().status().unwrap().counts.pending,
+        2,
+        "nothing ran"
+    );
+}
+
+#[test]
+fn a_store_with_a_corrupt_page_is_refused_with_its_name() {
+    let dir = planned("store-files-corrupt");
+    let raw = dir.raw();
+    let page_size: u64 = raw
+        .pragma_query_value(None, "page_size", |r| r.get(0))
+        .unwrap();
+    let root: u64 = raw
+        .query_row(
+            "SELECT rootpage FROM sqlite_master WHERE name = 'jobs'",
+            [],
+            |r| r.get(0),
+        )
+        .unwrap();
+    drop(raw);
+    let mut file = bytes(&dir);
+    let start = usize::try_from((root - 1) * page_size).unwrap();
+    let end = start + usize::try_from(page_size).unwrap();
+    file[start..end].fill(0xff);
+    std::fs::write(dir.file("sweep.db"), &file).unwrap();
+    // Every command checks the pages first: a query would otherwise read "0 done jobs".
+    let mut commands = EXISTING.to_vec();
+    commands.push(&["plan", "g.json"]);
+    assert_all_refused(&dir, &commands, "damaged sweep store: ");
+}
