@@ -180,18 +180,21 @@ pub(crate) fn check_identity(conn: &mut Connection, path: &Path) -> Result<Found
     }
 }
 
+/// Every table of the current schema.
+const TABLES: [&str; 7] = [
+    SWEEPS,
+    JOBS,
+    SWEEP_JOBS,
+    CHECKPOINTS,
+    SCALARS,
+    SERIES,
+    CURVES,
+];
+
 /// Refuses a store that lacks a table of the current schema (after [`migrate`]): its
 /// queries would fail later with "no such table" and the SQL of the query.
 pub(crate) fn check_tables(conn: &Connection, path: &Path) -> Result<()> {
-    for table in [
-        SWEEPS,
-        JOBS,
-        SWEEP_JOBS,
-        CHECKPOINTS,
-        SCALARS,
-        SERIES,
-        CURVES,
-    ] {
+    for table in TABLES {
         let n: i64 = conn.query_row(
             "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = ?1",
             [table],
@@ -276,15 +279,7 @@ mod tests {
     fn every_table_const_names_a_table() {
         let mut conn = Connection::open_in_memory().unwrap();
         migrate(&mut conn, MIGRATIONS, Path::new(":memory:")).unwrap();
-        for table in [
-            SWEEPS,
-            JOBS,
-            SWEEP_JOBS,
-            CHECKPOINTS,
-            SCALARS,
-            SERIES,
-            CURVES,
-        ] {
+        for table in TABLES {
             let n: i64 = conn
                 .query_row(
                     "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = ?1",
