@@ -73,13 +73,17 @@ fn smooth_spheres_measure_no_spin_statistics() {
     s.collisions = 400.0;
     s.discard = 100.0;
     s.observables = granular_engine::ObservableSet::parse_list(
-        "T,theta,ratio,lambda,kurtosis.Cx,kurtosis.Omz,alpha.Omz",
+        "T,theta,ratio,lambda,kurtosis.Cx,kurtosis.Omz,alpha.Omz,vdf,corr.OmzOmz,corr.CxCx",
     )
     .unwrap();
     let (_, r) = run(&s);
     for name in ["theta", "ratio", "kurtosis.Omz", "alpha.Omz"] {
         assert!(stat(&r, name).mean.is_nan(), "{name}: {:?}", stat(&r, name));
     }
+    // Nor are the spins' distributions and correlations sampled.
+    let vdf: Vec<&String> = r.curves["vdf"].y.keys().collect();
+    assert_eq!(vdf, ["Cx", "Cy", "Cz"]);
+    assert!(r.curves.contains_key("corr.CxCx") && !r.curves.contains_key("corr.OmzOmz"));
     for name in ["T", "kurtosis.Cx"] {
         assert!(
             stat(&r, name).mean.is_finite(),

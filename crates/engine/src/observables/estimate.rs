@@ -55,16 +55,11 @@ pub fn scalar(o: Observable, lay: &Layout, blocks: &Blocks, scene: &Scene) -> Es
         blocks: blocks.len(),
     };
     let l = lay.clone();
-    // Smooth spheres never change their spins: θ and the spins' distribution are those of the
-    // initial state for ever, no property of the gas's steady state (which, for rough spheres
-    // as they turn smooth, has θ/(θ+T) → 0 by Eq. 15). Not measured, rather than the initial
-    // value with a zero error bar.
-    let of_spins = match o {
-        Observable::Theta | Observable::Ratio => true,
-        Observable::Kurtosis(c) | Observable::Alpha(c) | Observable::Delta(c) => c.index() >= 3,
-        _ => false,
-    };
-    if of_spins && !scene.is_rough() {
+    // Smooth spheres never change their spins: θ is that of the initial state for ever, no
+    // property of the gas's steady state (which, for rough spheres as they turn smooth, has
+    // θ/(θ+T) → 0 by Eq. 15). Not measured, rather than the initial value with a zero error
+    // bar; nor is the spins' distribution (the layout samples none of it).
+    if matches!(o, Observable::Theta | Observable::Ratio) && !scene.is_rough() {
         return nan;
     }
     match o {

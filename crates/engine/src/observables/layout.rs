@@ -82,22 +82,27 @@ impl Layout {
         };
         let (t, theta, lambda) = (take(1), take(1), take(1));
         let (dt, dcoll, dslide, ddiss) = (take(1), take(1), take(1), take(1));
+        // Smooth spheres never change their spins: nothing about the spins' distribution is
+        // sampled (their statistics are not measured, and their curves have no spin columns).
+        let sampled = |c: Comp| scene.is_rough() || c.index() < 3;
         let needs_hist = |c: Comp| {
-            set.has(Observable::Alpha(c))
-                || set.has(Observable::Delta(c))
-                || set.has(Observable::Vdf)
+            sampled(c)
+                && (set.has(Observable::Alpha(c))
+                    || set.has(Observable::Delta(c))
+                    || set.has(Observable::Vdf))
         };
         let corr_pairs: Vec<(Comp, Comp)> = set
             .iter()
             .filter_map(|o| match o {
-                Observable::Corr(a, b) => Some((a, b)),
+                Observable::Corr(a, b) if sampled(a) && sampled(b) => Some((a, b)),
                 _ => None,
             })
             .collect();
         let needs_moments = |c: Comp| {
-            set.has(Observable::Kurtosis(c))
-                || needs_hist(c)
-                || corr_pairs.iter().any(|&(a, b)| a == c || b == c)
+            sampled(c)
+                && (set.has(Observable::Kurtosis(c))
+                    || needs_hist(c)
+                    || corr_pairs.iter().any(|&(a, b)| a == c || b == c))
         };
         let moments = Comp::ALL.map(|c| needs_moments(c).then(|| take(4)));
         let hist = Comp::ALL.map(|c| needs_hist(c).then(|| take(VDF_BINS)));
