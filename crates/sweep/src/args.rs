@@ -27,7 +27,7 @@ pub enum Command {
     /// A statistic ± its standard error against a parameter, one series per combination of
     /// the other parameters that vary, replicas combined.
     Query(QueryArgs),
-    /// Draw a statistic against a parameter (like query) or one job's curve, as SVG.
+    /// Draw a statistic against a parameter (like query) or one job's curve, as SVG or PNG.
     Plot(PlotArgs),
     /// Every job with its sweeps, scene, state, attempts and results, for pandas.
     Export(ExportArgs),
@@ -152,8 +152,8 @@ pub struct PlotArgs {
     /// Only the jobs of this sweep.
     #[arg(long, value_name = "NAME")]
     pub sweep: Option<String>,
-    /// The figure file (.svg).
-    #[arg(short = 'o', long, value_name = "FILE.svg")]
+    /// The figure file (.svg or .png).
+    #[arg(short = 'o', long, value_name = "FILE.svg|FILE.png")]
     pub output: PathBuf,
     #[command(flatten)]
     pub db: DbArgs,
@@ -235,7 +235,7 @@ pub struct SimArgs {
     /// Number of spheres N (≥ 2).
     #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
     pub n: usize,
-    /// Volume fraction φ, in (0, 0.74).
+    /// Volume fraction φ, in [1e-6, 0.74), and no denser than the initial lattice of N spheres holds.
     #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
     pub phi: f64,
     /// Normal coefficient of restitution e, in [0, 1].

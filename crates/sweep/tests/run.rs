@@ -239,6 +239,33 @@ mod crash {
         }
         assert_same_numbers(&store, &uninterrupted.store());
     }
+
+    /// A dead process's job with no attempt left is failed for good when it is taken over,
+    /// at the claim, and the run that took it over says so with exit status 1.
+    #[test]
+    fn a_job_failed_at_its_takeover_fails_the_run() {
+        let dir = Dir::new("crash-exhausted");
+        dir.write("g.json", &grid("exhausted", 200, 100_000, "0.1", 1));
+        dir.ok(&["plan", "g.json"]);
+        let args = ["run", "--workers", "1"];
+        let mut child = dir.spawn(&args);
+        let store = dir.store();
+        util::wait_for("the job to start", PATIENCE, || {
+            util::jobs(&store)
+                .iter()
+                .any(|j| j.state == JobState::Running)
+        });
+        child.kill().unwrap(); // SIGKILL
+        util::finish(child, &args);
+        std::thread::sleep(std::time::Duration::from_secs(6));
+        let second = dir.sweep(&["run", "--stale-after", "5", "--max-attempts", "1"]);
+        assert_eq!(second.code, Some(1), "{second}");
+        assert!(
+            second.stderr.contains("1 job failed after 1 attempt"),
+            "{second}"
+        );
+        assert_eq!(util::jobs(&store)[0].state, JobState::Failed);
+    }
 }
 
 // Ctrl-C: checkpoint, release, exit 0; the next run resumes without a new attempt.

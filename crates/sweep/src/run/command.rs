@@ -99,6 +99,9 @@ pub fn check(args: &RunArgs) -> Result<(), UsageError> {
 pub fn run(args: &RunArgs) -> Result<ExitCode> {
     let settings = Settings::from_args(args)?;
     let store = db::open_existing_for_writing(&args.db.db)?;
+    // A job can also fail for good at a claim: the takeover of a dead process's job that has
+    // no attempt left. The run counts those from the store.
+    let failed_before = store.status()?.counts.failed;
     let (tx, rx) = mpsc::channel();
     signals::listen(tx.clone()).context("cannot install the Ctrl-C handler")?;
     let mut slots = Vec::with_capacity(settings.workers);
@@ -142,10 +145,11 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
                 counts.done,
                 counts.failed
             ));
-            if t.failed > 0 {
+            let failed = t.failed.max(counts.failed.saturating_sub(failed_before));
+            if failed > 0 {
                 eprintln!(
                     "error: {} failed after {}; see `sweep status`",
-                    plural(t.failed, "job"),
+                    plural(failed, "job"),
                     plural(u64::from(c.settings.max_attempts), "attempt")
                 );
                 return Ok(ExitCode::FAILURE);
