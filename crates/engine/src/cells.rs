@@ -95,6 +95,10 @@ pub struct Cells {
     head: Vec<u32>,
     next: Vec<u32>,
     prev: Vec<u32>,
+    /// Co-moving plans by `[near][scan][column]` for slides of `plans_k` columns
+    /// ([`Cells::prepare_plans`]); empty, with `plans_k` = `usize::MAX`, until made.
+    plans: Vec<ComovingPlan>,
+    plans_k: usize,
 }
 
 impl Cells {
@@ -185,6 +189,8 @@ impl Cells {
             // One more slot, always NONE: the "next" of an empty cell's head (see `next_of`).
             next: vec![NONE; n + 1],
             prev: vec![NONE; n],
+            plans: Vec::new(),
+            plans_k: usize::MAX,
         }
     }
 
@@ -395,6 +401,7 @@ impl Cells {
     pub fn memory_bytes(&self) -> usize {
         4 * (self.head.capacity() + self.next.capacity() + self.prev.capacity())
             + 5 * self.padded_cell.capacity()
+            + std::mem::size_of::<ComovingPlan>() * self.plans.capacity()
     }
 
     /// Empties every cell.
@@ -606,8 +613,57 @@ impl Cells {
     /// along z the next plane of all three windows, and along y the window of the row beyond
     /// (the caller adds, with [`ComovingPlan::push_run`], the columns of the row left behind
     /// and of the new row that the move brought into view).
+    ///
+    /// The plans depend on the column, the scan and the slide only; those of the slide's `k`
+    /// (which changes at epoch events alone) are taken from the table that
+    /// [`Cells::prepare_plans`] made for it, any other computed here.
     #[inline(always)]
     pub fn comoving_plan(&self, c: [usize; 3], scan: Scan, s: Slide) -> ComovingPlan {
+        if s.k == self.plans_k {
+            let kind = match scan {
+                Scan::Full => 0,
+                Scan::Face { dim, dir } => 1 + 2 * dim + usize::from(dir > 0),
+                Scan::EpochColumn => PLAN_KINDS - 1,
+            };
+            let at = (s.near.min(2) * PLAN_KINDS + kind) * self.m + c[0];
+            if let Some(plan) = self.plans.get(at) {
+                return *plan;
+            }
+        }
+        self.compute_plan(c, scan, s)
+    }
+
+    /// Makes the table of co-moving plans for slides of `k` columns (every `near`, scan and
+    /// column), which [`Cells::comoving_plan`] then reads instead of computing them.
+    pub fn prepare_plans(&mut self, k: usize) {
+        if self.plans_k == k && !self.plans.is_empty() {
+            return;
+        }
+        let scans = [
+            Scan::Full,
+            Scan::Face { dim: 0, dir: -1 },
+            Scan::Face { dim: 0, dir: 1 },
+            Scan::Face { dim: 1, dir: -1 },
+            Scan::Face { dim: 1, dir: 1 },
+            Scan::Face { dim: 2, dir: -1 },
+            Scan::Face { dim: 2, dir: 1 },
+            Scan::EpochColumn,
+        ];
+        self.plans.clear();
+        for near in 0..3 {
+            for scan in scans {
+                for cx in 0..self.m {
+                    let plan = self.compute_plan([cx, 0, 0], scan, Slide { k, near });
+                    self.plans.push(plan);
+                }
+            }
+        }
+        self.plans_k = k;
+    }
+
+    /// [`Cells::comoving_plan`], computed.
+    #[inline(always)]
+    fn compute_plan(&self, c: [usize; 3], scan: Scan, s: Slide) -> ComovingPlan {
         let m = self.m as isize;
         let cx = c[0] as isize;
         let (dy_lo, dy_hi) = match scan {
@@ -635,6 +691,9 @@ impl Cells {
         plan
     }
 }
+
+/// Kinds of scan a table of co-moving plans holds: full, the six faces, the epoch column.
+const PLAN_KINDS: usize = 8;
 
 /// Most runs of columns in a co-moving scan: the three rows of a full scan, or after a move in
 /// y the row beyond and a run on either side in the row left behind and in the new row.
@@ -1032,6 +1091,49 @@ mod tests {
                 [false, false, true]
             };
             assert_eq!(seen_near, expect, "w {w}");
+        }
+    }
+
+    /// The table of plans gives, for every slide, scan and column, the plan computed for it;
+    /// a slide of another `k` is computed.
+    #[test]
+    fn the_table_of_plans_is_the_computed_plans() {
+        let m = 9;
+        let mut cells = Cells::new(m, 27.0, 1);
+        let scans = [
+            Scan::Full,
+            Scan::Face { dim: 0, dir: -1 },
+            Scan::Face { dim: 0, dir: 1 },
+            Scan::Face { dim: 1, dir: -1 },
+            Scan::Face { dim: 1, dir: 1 },
+            Scan::Face { dim: 2, dir: -1 },
+            Scan::Face { dim: 2, dir: 1 },
+            Scan::EpochColumn,
+        ];
+        let key = |p: ComovingPlan| {
+            let rows: Vec<(i8, u32, u8)> = p.rows[..p.n_rows]
+                .iter()
+                .map(|r| (r.dy, r.x0, r.nx))
+                .collect();
+            (rows, p.dz)
+        };
+        for k in [0, 1, 4, 8] {
+            cells.prepare_plans(k);
+            for near in 0..3 {
+                for scan in scans {
+                    for cx in 0..m {
+                        for other in [k, k + 1] {
+                            let s = Slide { k: other, near };
+                            let c = [cx, 2, 3];
+                            assert_eq!(
+                                key(cells.comoving_plan(c, scan, s)),
+                                key(cells.compute_plan(c, scan, s)),
+                                "k {k} slide {s:?} {scan:?} column {cx}"
+                            );
+                        }
+                    }
+                }
+            }
         }
     }
 

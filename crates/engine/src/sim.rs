@@ -1283,6 +1283,9 @@ impl Engine {
     fn epoch_event<const F: u8>(&mut self) {
         self.bnd.advance_epoch();
         self.next_epoch = self.bnd.next_epoch_time();
+        if F == MOVING {
+            self.cells.prepare_plans(self.bnd.slide(self.now).k);
+        }
         self.counters.epochs += 1;
         let m = self.cells.m();
         let rows = if F == MOVING { 0..m } else { m - 1..m };
@@ -1424,6 +1427,9 @@ impl Engine {
 
     /// Rebuilds the cells from the positions and predicts every event afresh.
     pub(crate) fn rebuild(&mut self) {
+        if self.bnd.comoving() {
+            self.cells.prepare_plans(self.bnd.slide(self.now).k);
+        }
         self.cells.clear();
         for i in 0..self.kin.len() {
             let mut c = self.cells.cell_of(self.kin[i].r);
