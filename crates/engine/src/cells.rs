@@ -639,19 +639,9 @@ impl Cells {
         if self.plans_k == k && !self.plans.is_empty() {
             return;
         }
-        let scans = [
-            Scan::Full,
-            Scan::Face { dim: 0, dir: -1 },
-            Scan::Face { dim: 0, dir: 1 },
-            Scan::Face { dim: 1, dir: -1 },
-            Scan::Face { dim: 1, dir: 1 },
-            Scan::Face { dim: 2, dir: -1 },
-            Scan::Face { dim: 2, dir: 1 },
-            Scan::EpochColumn,
-        ];
         self.plans.clear();
         for near in 0..3 {
-            for scan in scans {
+            for scan in PLAN_SCANS {
                 for cx in 0..self.m {
                     let plan = self.compute_plan([cx, 0, 0], scan, Slide { k, near });
                     self.plans.push(plan);
@@ -694,6 +684,18 @@ impl Cells {
 
 /// Kinds of scan a table of co-moving plans holds: full, the six faces, the epoch column.
 const PLAN_KINDS: usize = 8;
+
+/// The scans of a table of co-moving plans, in the order of its kinds.
+const PLAN_SCANS: [Scan; PLAN_KINDS] = [
+    Scan::Full,
+    Scan::Face { dim: 0, dir: -1 },
+    Scan::Face { dim: 0, dir: 1 },
+    Scan::Face { dim: 1, dir: -1 },
+    Scan::Face { dim: 1, dir: 1 },
+    Scan::Face { dim: 2, dir: -1 },
+    Scan::Face { dim: 2, dir: 1 },
+    Scan::EpochColumn,
+];
 
 /// Most runs of columns in a co-moving scan: the three rows of a full scan, or after a move in
 /// y the row beyond and a run on either side in the row left behind and in the new row.
@@ -1100,16 +1102,6 @@ mod tests {
     fn the_table_of_plans_is_the_computed_plans() {
         let m = 9;
         let mut cells = Cells::new(m, 27.0, 1);
-        let scans = [
-            Scan::Full,
-            Scan::Face { dim: 0, dir: -1 },
-            Scan::Face { dim: 0, dir: 1 },
-            Scan::Face { dim: 1, dir: -1 },
-            Scan::Face { dim: 1, dir: 1 },
-            Scan::Face { dim: 2, dir: -1 },
-            Scan::Face { dim: 2, dir: 1 },
-            Scan::EpochColumn,
-        ];
         let key = |p: ComovingPlan| {
             let rows: Vec<(i8, u32, u8)> = p.rows[..p.n_rows]
                 .iter()
@@ -1120,7 +1112,7 @@ mod tests {
         for k in [0, 1, 4, 8] {
             cells.prepare_plans(k);
             for near in 0..3 {
-                for scan in scans {
+                for scan in PLAN_SCANS {
                     for cx in 0..m {
                         for other in [k, k + 1] {
                             let s = Slide { k: other, near };
