@@ -636,7 +636,7 @@ impl Cells {
     /// Makes the table of co-moving plans for slides of `k` columns (every `near`, scan and
     /// column), which [`Cells::comoving_plan`] then reads instead of computing them.
     pub fn prepare_plans(&mut self, k: usize) {
-        if self.plans_k == k && !self.plans.is_empty() {
+        if self.plans_k == k {
             return;
         }
         self.plans.clear();

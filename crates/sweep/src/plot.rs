@@ -233,7 +233,7 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
         root.fill(&WHITE)?;
         // The fields every grid sets, and the others where they differ from the default.
         let required = crate::grid::required_fields();
-        let defaults = crate::scene::params(&granular_engine::Scene::new(2, 0.01, 1.0, -1.0, 0.0));
+        let defaults = crate::scene::default_params();
         let fixed: Vec<String> = c
             .fixed
             .iter()

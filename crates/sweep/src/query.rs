@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use std::process::ExitCode;
 
 use anyhow::Result;
-use granular_engine::{Observable, Scene};
+use granular_engine::Observable;
 use granular_store::JobId;
 use serde_json::{json, Map, Value};
 
@@ -23,7 +23,7 @@ use crate::db;
 use crate::error::UsageError;
 use crate::grid::required_fields;
 use crate::outcome::DIAGNOSTICS;
-use crate::scene::{param_names, params, parse_stored, Param};
+use crate::scene::{default_params, param_names, params, parse_stored, Param};
 use crate::table::{csv_line, csv_num, fmt_sig, json_num, Table};
 
 /// How replicas are combined, for the outputs.
@@ -64,7 +64,7 @@ fn parse_filter(text: &str) -> Result<(String, Param), UsageError> {
     let value = Param::parse(value);
     // A numeric parameter (a number, or `auto` for the engine's choice) takes no word, and
     // NaN equals nothing: either would match no job and say only that.
-    let template = crate::scene::params(&granular_engine::Scene::new(2, 0.01, 1.0, -1.0, 0.0));
+    let template = default_params();
     let numeric = matches!(template.get(&key), Some(Param::Num(_) | Param::Auto));
     let bad = match &value {
         Param::Text(_) => numeric,
@@ -303,7 +303,7 @@ impl Output<'_> {
     fn table(&self) -> String {
         // The fields every grid sets, and the others where they differ from the default.
         let required = required_fields();
-        let defaults = params(&Scene::new(2, 0.01, 1.0, -1.0, 0.0));
+        let defaults = default_params();
         let fixed: Vec<String> = self
             .fixed
             .iter()

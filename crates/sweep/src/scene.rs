@@ -157,11 +157,15 @@ pub fn params(scene: &Scene) -> BTreeMap<String, Param> {
         .collect()
 }
 
+/// The parameters of a scene with every optional field at its default (the required ones at
+/// arbitrary values): their names, kinds and defaults.
+pub fn default_params() -> BTreeMap<String, Param> {
+    params(&Scene::new(2, 0.01, 1.0, -1.0, 0.0))
+}
+
 /// The names of the scene parameters, alphabetical.
 pub fn param_names() -> Vec<String> {
-    params(&Scene::new(2, 0.01, 1.0, -1.0, 0.0))
-        .into_keys()
-        .collect()
+    default_params().into_keys().collect()
 }
 
 /// Parses a scene stored by `sweep plan`.
