@@ -36,6 +36,8 @@ pub struct EventQueue {
     width: f64,
     /// `1/width`: a bucket is found by a multiplication (monotone in `t` like the quotient).
     inv_width: f64,
+    /// `nb` as a float, for [`EventQueue::bucket`].
+    nb_f: f64,
     t0: f64,
     cur: usize,
     /// The earliest `(key, sphere)` of the current bucket, when known.
@@ -96,6 +98,7 @@ impl EventQueue {
         self.nb = nb;
         self.width = width;
         self.inv_width = 1.0 / width;
+        self.nb_f = nb as f64;
         self.t0 = t0;
         self.cur = 0;
         self.min = None;
@@ -136,9 +139,11 @@ impl EventQueue {
     #[inline(always)]
     fn bucket(&self, t: f64) -> usize {
         let b = (t - self.t0) * self.inv_width;
-        if b < self.nb as f64 {
-            // b may be negative by rounding: `as` saturates it to 0 (the current bucket).
-            b as usize
+        if b < self.nb_f {
+            // b may be negative by rounding: taken to 0 (the current bucket). Through `i64`,
+            // whose conversion is one instruction (that to `usize` takes several); the same
+            // bucket as `b as usize` for every b below `nb`.
+            b.max(0.0) as i64 as usize
         } else {
             self.nb
         }
