@@ -50,12 +50,16 @@ pub fn pair_time_or_inf(r: V3, v: V3) -> f64 {
 }
 
 /// [`pair_time_or_inf`] of two pairs at once (`r[axis][pair]`, `v[axis][pair]`) in one vector
-/// computation: the same operations in the same order, so bit for bit the same values. (The
-/// maxima are the processor's, which return their second operand for a NaN or two zeros:
-/// neither changes a time of a touching pair, whose `b < 0` makes the root's argument and
-/// the quotient finite.)
+/// computation, or `None` when neither pair touches. The test of a touch (`b < 0` and an
+/// overlap or a positive discriminant) is made first in both lanes, and the root and the
+/// quotient only when a lane passes it: in a dilute gas few pairs of a scan touch (~5%), so
+/// the one branch (on both lanes at once) is well predicted and most pairs skip the square
+/// root and the division. The same operations in the same order as `pair_time_or_inf`, so bit
+/// for bit the same values (`None` standing for two `∞`). (The maxima are the processor's,
+/// which return their second operand for a NaN or two zeros: neither changes a time of a
+/// touching pair, whose `b < 0` makes the root's argument and the quotient finite.)
 #[inline(always)]
-pub fn pair_time_or_inf2(r: [[f64; 2]; 3], v: [[f64; 2]; 3]) -> [f64; 2] {
+pub fn pair_time_or_inf2(r: [[f64; 2]; 3], v: [[f64; 2]; 3]) -> Option<[f64; 2]> {
     use wide::f64x2;
     let zero = f64x2::splat(0.0);
     let [rx, ry, rz] = r.map(f64x2::new);
@@ -63,10 +67,13 @@ pub fn pair_time_or_inf2(r: [[f64; 2]; 3], v: [[f64; 2]; 3]) -> [f64; 2] {
     let b = rx * vx + ry * vy + rz * vz;
     let c = (rx * rx + ry * ry + rz * rz) - f64x2::splat(1.0);
     let disc = b * b - (vx * vx + vy * vy + vz * vz) * c;
+    let hit = b.simd_lt(zero) & (c.simd_le(zero) | disc.simd_gt(zero));
+    if !hit.any() {
+        return None;
+    }
     // −b + √Δ as √Δ − b: the same sum.
     let tau = (c / (disc.fast_max(zero).sqrt() - b)).fast_max(zero);
-    let hit = b.simd_lt(zero) & (c.simd_le(zero) | disc.simd_gt(zero));
-    hit.bitselect(tau, f64x2::splat(f64::INFINITY)).to_array()
+    Some(hit.bitselect(tau, f64x2::splat(f64::INFINITY)).to_array())
 }
 
 /// Time until a coordinate `x` moving at speed `v` leaves the interval `[lo, hi]`, and the
@@ -189,18 +196,31 @@ mod tests {
             ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0]),
             ([-0.0, 0.0, 0.0], [1.0, -0.0, 0.0]),
         ]);
-        let mut hits = 0;
+        let (mut hits, mut misses) = (0, 0);
         for w in pairs.windows(2) {
             let ((r0, v0), (r1, v1)) = (w[0], w[1]);
             let r = std::array::from_fn(|a| [r0[a], r1[a]]);
             let v = std::array::from_fn(|a| [v0[a], v1[a]]);
-            let two = pair_time_or_inf2(r, v);
-            for (t, (r, v)) in two.iter().zip([(r0, v0), (r1, v1)]) {
-                assert_eq!(t.to_bits(), pair_time_or_inf(r, v).to_bits(), "{r:?} {v:?}");
-                hits += usize::from(t.is_finite());
+            let pairs = [(r0, v0), (r1, v1)];
+            match pair_time_or_inf2(r, v) {
+                // `None` exactly when neither pair touches.
+                None => {
+                    for (r, v) in pairs {
+                        assert_eq!(pair_time_or_inf(r, v), f64::INFINITY, "{r:?} {v:?}");
+                    }
+                    misses += 1;
+                }
+                Some(two) => {
+                    for (t, (r, v)) in two.iter().zip(pairs) {
+                        let one = pair_time_or_inf(r, v);
+                        assert_eq!(t.to_bits(), one.to_bits(), "{r:?} {v:?}");
+                        hits += usize::from(t.is_finite());
+                    }
+                }
             }
         }
         assert!(hits > 10_000, "too few touching pairs to test: {hits}");
+        assert!(misses > 10_000, "too few missing pairs to test: {misses}");
     }
 
     #[test]

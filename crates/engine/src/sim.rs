@@ -1028,7 +1028,11 @@ impl Engine {
             [ka.v[1] - vi[1], kb.v[1] - vi[1]],
             [ka.v[2] - vi[2], kb.v[2] - vi[2]],
         ];
-        let tau = pair_time_or_inf2(dr, dv);
+        // Neither pair touches (most do not): nothing to keep, since a time of ∞ never
+        // replaces the earliest so far.
+        let Some(tau) = pair_time_or_inf2(dr, dv) else {
+            return;
+        };
         // As in `try_pair`: a sphere never pairs with itself, and of equal times the first
         // found stays.
         for (t, (p, k)) in tau.into_iter().zip([(a.0, ka), (b.0, kb)]) {
