@@ -2,13 +2,18 @@
 //! `(time, sphere)`, so that the order of events is a function of the state alone.
 //!
 //! [`EventQueue`] is an event calendar in the manner of Paul (J. Comput. Phys. 221, 615,
-//! 2007): time is cut into `nb` buckets of width `Δ` starting at `t0`; a sphere whose key falls
-//! in bucket `b = ⌊(t − t0)/Δ⌋` sits in that bucket's doubly linked list (O(1) to move), and
-//! keys beyond the last bucket wait in an overflow list. `Δ` is chosen so that a bucket holds
-//! about two events, so the earliest event of the current bucket is found by a linear scan of
-//! its list, and remembered until it, or a key placed before it, changes. Keys at or before the
-//! current bucket join it. Every placement uses the same `b(t)`, which is monotone in `t`, so
-//! the calendar pops exactly the order a global heap would. [`HeapQueue`] is such a global
+//! 2007): time is cut into buckets of width `Δ` from `t0`; a key falls in bucket
+//! `b = ⌊(t − t0)/Δ⌋`, and bucket `b` is list `b mod nb` (doubly linked, O(1) to move a
+//! sphere). Below [`SLIDE_BELOW`] spheres the lists hold the `nb` buckets from the current one
+//! `c` on, and a key at or beyond `c + nb` waits in an overflow list; from there on they hold
+//! the buckets up to the next multiple of `nb` (a round), and a key beyond waits. The overflow
+//! list is laid out again each time `c` reaches a multiple of `nb` (its keys all lie beyond
+//! that point, since they lay beyond the end when placed), so a list holds the keys of one
+//! bucket only. `Δ` is chosen so
+//! that a bucket holds about two events, so the earliest event of the current bucket is found
+//! by a linear scan of its list, and remembered until it, or a key placed before it, changes.
+//! Keys at or before the current bucket join it. Every placement uses the same `b(t)`, which
+//! is monotone in `t`, so the calendar pops exactly the order a global heap would. [`HeapQueue`] is such a global
 //! indexed binary heap, and [`ReferenceQueue`] the slow, exact version (a linear scan) that
 //! both are tested against.
 
@@ -36,10 +41,16 @@ pub struct EventQueue {
     width: f64,
     /// `1/width`: a bucket is found by a multiplication (monotone in `t` like the quotient).
     inv_width: f64,
-    /// `nb` as a float, for [`EventQueue::bucket`].
-    nb_f: f64,
     t0: f64,
+    /// `nb − 1` (`nb` is a power of two): bucket `b` is list `b & mask`.
+    mask: usize,
+    /// The current bucket (counted from `t0`, not wrapped).
     cur: usize,
+    /// Whether the lists hold the `nb` buckets after the current one ([`SLIDE_BELOW`]).
+    slide: bool,
+    /// Buckets advanced in a row without an event: past `nb`, every key waits in the overflow
+    /// list, and the calendar jumps to the earliest.
+    empty_run: usize,
     /// The earliest `(key, sphere)` of the current bucket, when known.
     min: Option<(f64, u32)>,
     /// True until the current bucket has been scanned once (its events are then counted).
@@ -57,6 +68,17 @@ pub struct EventQueue {
 
 /// Buckets after the current one that [`EventQueue::ahead`] looks into.
 const AHEAD: usize = 2;
+
+/// Spheres below which the calendar's lists hold the `nb` buckets after the current one (few
+/// keys wait in the overflow list: +1–5% at N ≤ 8000), and from which they hold the buckets
+/// of the current round only: a key placed far ahead then goes to the overflow list, whose
+/// header stays in the cache, instead of a bucket's header that beyond the caches is a miss
+/// in the middle of an event (docs/performance.md).
+pub const SLIDE_BELOW: usize = 32_000;
+
+/// The bucket of keys too far to count (2^52 buckets on): beyond every bucket the calendar
+/// reaches, so in the overflow list.
+const FAR: usize = 1 << 52;
 
 /// Buckets advanced between checks of the bucket width.
 const WIDTH_CHECK: u32 = 4096;
@@ -81,8 +103,19 @@ impl EventQueue {
         } else {
             1.0
         };
+        self.slide = n < SLIDE_BELOW;
         self.rebuild_with(width, now);
         self.resized = 0;
+    }
+
+    /// The calendar as from [`SLIDE_BELOW`] spheres on (lists of the current round only),
+    /// whatever its size: for the tests of both layouts.
+    #[cfg(test)]
+    fn in_rounds(mut self) -> Self {
+        self.slide = false;
+        let start = self.t0 + self.cur as f64 * self.width;
+        self.rebuild_with(self.width, start);
+        self
     }
 
     /// Times the bucket width was adapted since the last build.
@@ -98,9 +131,10 @@ impl EventQueue {
         self.nb = nb;
         self.width = width;
         self.inv_width = 1.0 / width;
-        self.nb_f = nb as f64;
+        self.mask = nb - 1;
         self.t0 = t0;
         self.cur = 0;
+        self.empty_run = 0;
         self.min = None;
         self.fresh = true;
         self.advanced = 0;
@@ -135,21 +169,21 @@ impl EventQueue {
         }
     }
 
-    /// Bucket of time `t`, saturated at `nb` (overflow).
+    /// Bucket of time `t`, saturated at [`FAR`] (and so for `∞` and NaN).
     #[inline(always)]
     fn bucket(&self, t: f64) -> usize {
         let b = (t - self.t0) * self.inv_width;
-        if b < self.nb_f {
-            // b may be negative by rounding: taken to 0 (the current bucket). Through `i64`,
-            // whose conversion is one instruction (that to `usize` takes several); the same
-            // bucket as `b as usize` for every b below `nb`.
+        if b < FAR as f64 {
+            // b may be negative by rounding: taken to 0 (before the current bucket, so it
+            // joins it). Through `i64`, whose conversion is one instruction (that to `usize`
+            // takes several).
             b.max(0.0) as i64 as usize
         } else {
-            self.nb
+            FAR
         }
     }
 
-    /// The header node of bucket `b` (`b = nb`: the overflow list).
+    /// The header node of list `b` (`b = nb`: the overflow list).
     #[inline(always)]
     fn header(&self, b: usize) -> usize {
         self.n + b
@@ -173,7 +207,14 @@ impl EventQueue {
                 }
             }
         }
-        let hdr = self.header(b);
+        // The first bucket whose keys wait in the overflow list.
+        let end = if self.slide {
+            self.cur + self.nb
+        } else {
+            (self.cur | self.mask) + 1
+        };
+        let list = if b < end { b & self.mask } else { self.nb };
+        let hdr = self.header(list);
         let h = self.next[hdr];
         self.next[i as usize] = h;
         self.prev[i as usize] = hdr as u32;
@@ -199,13 +240,14 @@ impl EventQueue {
             if let Some(m) = self.min {
                 return m;
             }
-            let mut p = self.next[self.header(self.cur)];
+            let mut p = self.next[self.header(self.cur & self.mask)];
             if p == NONE {
                 if !self.advance_bucket() {
                     return (f64::INFINITY, 0);
                 }
                 continue;
             }
+            self.empty_run = 0;
             // The current bucket holds about two events: a linear scan finds its earliest.
             let mut best = (self.key[p as usize], p);
             let mut count = 0u32;
@@ -225,36 +267,35 @@ impl EventQueue {
         }
     }
 
-    /// Moves to the next bucket (opening a new window from the overflow list when the buckets
-    /// run out). False when nothing finite is left.
+    /// Moves to the next bucket, laying the overflow list out again at every multiple of `nb`,
+    /// and jumping to the earliest key when a whole round of buckets held nothing. False when
+    /// nothing finite is left.
     fn advance_bucket(&mut self) -> bool {
         self.cur += 1;
         self.fresh = true;
-        if self.cur >= self.nb {
-            // New window starting at the earliest overflow key.
-            let over = self.header(self.nb);
+        self.empty_run += 1;
+        if self.empty_run > self.nb {
+            // Every key waits in the overflow list: on to the bucket of the earliest.
             let mut t_min = f64::INFINITY;
-            let mut p = self.next[over];
+            let mut p = self.next[self.header(self.nb)];
             while p != NONE {
                 t_min = t_min.min(self.key[p as usize]);
                 p = self.next[p as usize];
             }
             if !t_min.is_finite() {
-                self.cur = self.nb - 1;
+                // Keys placed from now on may go to the lists: count the round again.
+                self.empty_run = 0;
                 return false;
             }
-            self.t0 = t_min;
-            self.cur = 0;
+            self.cur = self.bucket(t_min).max(self.cur);
+            self.empty_run = 0;
             self.ahead_bucket = 0;
             self.ahead_node = NONE;
-            let mut p = self.next[over];
-            self.next[over] = NONE;
-            while p != NONE {
-                let nx = self.next[p as usize];
-                self.place(p);
-                p = nx;
-            }
+            self.lay_out_overflow();
             return true;
+        }
+        if self.cur & self.mask == 0 {
+            self.lay_out_overflow();
         }
         self.advanced += 1;
         // Many buckets, or many events through few buckets: time to look at the width.
@@ -262,6 +303,25 @@ impl EventQueue {
             self.check_width(self.moved as f64 / self.advanced.max(1) as f64);
         }
         true
+    }
+
+    /// Places every key of the overflow list again: those within `nb` buckets of the current
+    /// one go to their lists, the others back to the overflow list. A key that goes to a list
+    /// starts the count of empty buckets again (it lies ahead, within a round).
+    fn lay_out_overflow(&mut self) {
+        let over = self.header(self.nb);
+        let mut p = self.next[over];
+        self.next[over] = NONE;
+        let mut listed = false;
+        while p != NONE {
+            let nx = self.next[p as usize];
+            self.place(p);
+            listed |= self.prev[p as usize] != over as u32;
+            p = nx;
+        }
+        if listed {
+            self.empty_run = 0;
+        }
     }
 
     /// A sphere whose event comes a few events after the earliest, or `NONE`: a look-ahead
@@ -273,14 +333,14 @@ impl EventQueue {
     #[inline(always)]
     pub fn ahead(&mut self) -> u32 {
         let first = self.cur + 1;
-        let last = (self.cur + AHEAD).min(self.nb.saturating_sub(1));
+        let last = self.cur + AHEAD;
         // Written with selects: whether a list has ended, or the current bucket has moved on,
         // is a coin toss for a branch. Out of the look-ahead's buckets: start at the first.
         let out = (self.ahead_bucket < first) | (self.ahead_bucket > last);
         let bucket = if out { first } else { self.ahead_bucket };
         let from = if out { NONE } else { self.ahead_node };
         let slot = if from == NONE {
-            self.header(bucket)
+            self.header(bucket & self.mask)
         } else {
             from as usize
         };
@@ -290,7 +350,7 @@ impl EventQueue {
         let end = node == NONE;
         let following = if bucket < last { bucket + 1 } else { first };
         let node = if end {
-            self.next[self.header(following)]
+            self.next[self.header(following & self.mask)]
         } else {
             node
         };
@@ -527,18 +587,21 @@ mod tests {
     /// under shear): the calendar adapts its width and keeps the exact order.
     #[test]
     fn calendar_follows_a_changing_event_rate() {
-        let (mut cal, mut reference, mut rng) = calendar_and_reference(9, 1000, 1000.0);
-        for step in 0..200_000 {
-            let r = reference.peek();
-            assert_eq!(cal.peek(), r, "step {step}");
-            let nt = r.0 + rng.gen_range(0.0..1.0);
-            cal.update(r.1, nt);
-            reference.update(r.1, nt);
+        for rounds in [false, true] {
+            let (cal, mut reference, mut rng) = calendar_and_reference(9, 1000, 1000.0);
+            let mut cal = if rounds { cal.in_rounds() } else { cal };
+            for step in 0..200_000 {
+                let r = reference.peek();
+                assert_eq!(cal.peek(), r, "rounds {rounds} step {step}");
+                let nt = r.0 + rng.gen_range(0.0..1.0);
+                cal.update(r.1, nt);
+                reference.update(r.1, nt);
+            }
+            assert!(
+                cal.resized() > 0,
+                "the width never followed the faster events"
+            );
         }
-        assert!(
-            cal.resized() > 0,
-            "the width never followed the faster events"
-        );
     }
 
     /// The look-ahead names spheres whose events come within the next few pops (the point
@@ -579,7 +642,10 @@ mod tests {
     #[test]
     fn calendar_and_heap_agree_with_the_reference_queue() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
-        for n in [1usize, 2, 7, 257, 2000] {
+        for (n, rounds) in [1usize, 2, 7, 257, 2000]
+            .into_iter()
+            .flat_map(|n| [(n, false), (n, true)])
+        {
             let keys: Vec<f64> = (0..n)
                 .map(|i| {
                     if i % 50 == 49 {
@@ -593,12 +659,15 @@ mod tests {
             let mut heap = HeapQueue::default();
             let mut reference = ReferenceQueue::default();
             cal.build(keys.iter().copied(), 0.0);
+            if rounds {
+                cal = cal.in_rounds();
+            }
             heap.build(keys.iter().copied());
             reference.build(keys.iter().copied());
             let mut now = 0.0;
             for step in 0..20_000 {
                 let r = reference.peek();
-                assert_eq!(cal.peek(), r, "n {n} step {step}");
+                assert_eq!(cal.peek(), r, "n {n} rounds {rounds} step {step}");
                 if r.0.is_finite() {
                     assert_eq!(heap.peek(), r, "n {n} step {step}");
                     now = r.0;
