@@ -92,6 +92,9 @@ pub struct Cells {
     m: usize,
     w: f64,
     l: f64,
+    /// The cells' edges along an axis: `c w` for `c < M`, and `L` (`edges[c]`, `edges[c + 1]`
+    /// bound cell `c`).
+    edges: Vec<f64>,
     head: Vec<u32>,
     next: Vec<u32>,
     prev: Vec<u32>,
@@ -185,6 +188,9 @@ impl Cells {
             m,
             w: l / m as f64,
             l,
+            edges: (0..=m)
+                .map(|c| if c == m { l } else { c as f64 * (l / m as f64) })
+                .collect(),
             head: vec![NONE; m * m * m],
             // One more slot, always NONE: the "next" of an empty cell's head (see `next_of`).
             next: vec![NONE; n + 1],
@@ -253,13 +259,9 @@ impl Cells {
     /// Lower and upper bound of cell coordinate `c` along an axis.
     #[inline(always)]
     pub fn bounds(&self, c: usize) -> (f64, f64) {
-        let lo = c as f64 * self.w;
-        let hi = if c + 1 == self.m {
-            self.l
-        } else {
-            (c + 1) as f64 * self.w
-        };
-        (lo, hi)
+        // From the table of edges, the values `c w` and `(c + 1) w` (or `L` for the last cell)
+        // would take.
+        (self.edges[c], self.edges[c + 1])
     }
 
     /// First sphere of a cell.
@@ -402,6 +404,7 @@ impl Cells {
         4 * (self.head.capacity() + self.next.capacity() + self.prev.capacity())
             + 5 * self.padded_cell.capacity()
             + std::mem::size_of::<ComovingPlan>() * self.plans.capacity()
+            + 8 * self.edges.capacity()
     }
 
     /// Empties every cell.
@@ -415,8 +418,10 @@ impl Cells {
     /// around it (their images need no shift); `None` for cells at a face.
     #[inline(always)]
     pub fn interior_offsets(&self, c: [usize; 3], scan: Scan) -> Option<Offsets<'_>> {
-        let inner = |x: usize| x >= 1 && x + 2 <= self.m;
-        if !(inner(c[0]) && inner(c[1]) && inner(c[2])) {
+        // 1 ≤ x ≤ M − 2 as one unsigned comparison (x = 0 wraps above), the three axes
+        // joined without a branch each.
+        let inner = |x: usize| x.wrapping_sub(1) < self.m.saturating_sub(2);
+        if !(inner(c[0]) & inner(c[1]) & inner(c[2])) {
             return None;
         }
         match scan {
