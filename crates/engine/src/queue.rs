@@ -162,7 +162,10 @@ impl EventQueue {
             } else {
                 4.0
             };
-            let start = self.t0 + self.cur as f64 * self.width;
+            // From the bucket of the last event, not from where a run of empty buckets has
+            // got to (ahead of the present time, where the next keys would all be clamped).
+            let from = self.cur - self.empty_run.min(self.cur);
+            let start = self.t0 + from as f64 * self.width;
             let resized = self.resized + 1;
             self.rebuild_with(self.width * factor.clamp(1.0 / 64.0, 64.0), start);
             self.resized = resized;
@@ -267,41 +270,49 @@ impl EventQueue {
         }
     }
 
-    /// Moves to the next bucket, laying the overflow list out again at every multiple of `nb`,
-    /// and jumping to the earliest key when a whole round of buckets held nothing. False when
+    /// Moves to the next bucket, laying the overflow list out again at every multiple of `nb`.
+    /// A whole round of empty buckets, or [`WIDTH_CHECK`] of them without an event, starts
+    /// the calendar again at the earliest key ([`EventQueue::restart_at_earliest`]). False when
     /// nothing finite is left.
     fn advance_bucket(&mut self) -> bool {
         self.cur += 1;
         self.fresh = true;
         self.empty_run += 1;
         if self.empty_run > self.nb {
-            // Every key waits in the overflow list: on to the bucket of the earliest.
-            let mut t_min = f64::INFINITY;
-            let mut p = self.next[self.header(self.nb)];
-            while p != NONE {
-                t_min = t_min.min(self.key[p as usize]);
-                p = self.next[p as usize];
-            }
-            if !t_min.is_finite() {
-                // Keys placed from now on may go to the lists: count the round again.
-                self.empty_run = 0;
-                return false;
-            }
-            self.cur = self.bucket(t_min).max(self.cur);
-            self.empty_run = 0;
-            self.ahead_bucket = 0;
-            self.ahead_node = NONE;
-            self.lay_out_overflow();
-            return true;
+            return self.restart_at_earliest();
         }
         if self.cur & self.mask == 0 {
             self.lay_out_overflow();
         }
         self.advanced += 1;
-        // Many buckets, or many events through few buckets: time to look at the width.
+        // Many buckets, or many events through few buckets: time to look at the width (or,
+        // with no event at all, to jump rather than widen blindly).
         if self.advanced >= WIDTH_CHECK || self.moved >= WIDTH_CHECK {
+            if self.moved == 0 {
+                return self.restart_at_earliest();
+            }
             self.check_width(self.moved as f64 / self.advanced.max(1) as f64);
         }
+        true
+    }
+
+    /// Every key lies far ahead of the current bucket: the calendar is laid out again from the
+    /// earliest key (O(n), as rare as such gaps). With no finite key, false, and the current
+    /// bucket goes back to where this run of empty buckets began, so that keys set next (at
+    /// the present time) find buckets of their own.
+    fn restart_at_earliest(&mut self) -> bool {
+        let t_min = self.key.iter().copied().fold(f64::INFINITY, f64::min);
+        if !t_min.is_finite() {
+            // Every key is `∞` and waits in the overflow list: the lists are empty.
+            self.cur -= self.empty_run.min(self.cur);
+            self.empty_run = 0;
+            self.advanced = 0;
+            self.moved = 0;
+            self.ahead_bucket = 0;
+            self.ahead_node = NONE;
+            return false;
+        }
+        self.rebuild_with(self.width, t_min);
         true
     }
 
@@ -601,6 +612,57 @@ mod tests {
                 cal.resized() > 0,
                 "the width never followed the faster events"
             );
+        }
+    }
+
+    /// A calendar with no finite key says so, whatever its size (at least one width check
+    /// of empty buckets, `WIDTH_CHECK`, within a round of them), in both layouts: from the
+    /// start, and after every key has been set to `∞` in turn; and it pops in order again
+    /// once keys are finite, from where time stood.
+    #[test]
+    fn a_calendar_without_finite_keys_says_so_and_goes_on() {
+        for n in [3usize, 2049, 5000] {
+            for rounds in [false, true] {
+                let mut cal = EventQueue::default();
+                cal.build((0..n).map(|_| f64::INFINITY), 0.0);
+                let mut cal = if rounds { cal.in_rounds() } else { cal };
+                assert_eq!(cal.peek(), (f64::INFINITY, 0), "n {n} rounds {rounds}");
+                let (cal, mut reference, mut rng) = calendar_and_reference(4, n, 10.0);
+                let mut cal = if rounds { cal.in_rounds() } else { cal };
+                for _ in 0..n {
+                    let (_, i) = cal.peek();
+                    cal.update(i, f64::INFINITY);
+                    reference.update(i, f64::INFINITY);
+                }
+                for _ in 0..3 {
+                    assert_eq!(cal.peek(), (f64::INFINITY, 0), "n {n} rounds {rounds}");
+                }
+                // Finite keys again, from about the time of the last pop: the same pops as
+                // the reference, and the keys in buckets of their own times (not all in the
+                // current one, as if time had run on through the empty buckets).
+                for i in 0..n as u32 {
+                    let t = 10.0 + rng.gen_range(0.0..10.0);
+                    cal.update(i, t);
+                    reference.update(i, t);
+                }
+                let mut current = 0;
+                let mut p = cal.next[cal.header(cal.cur & cal.mask)];
+                while p != NONE {
+                    current += 1;
+                    p = cal.next[p as usize];
+                }
+                assert!(
+                    current <= n / 2,
+                    "n {n} rounds {rounds}: {current} in one bucket"
+                );
+                for step in 0..3 * n {
+                    let r = reference.peek();
+                    assert_eq!(cal.peek(), r, "n {n} rounds {rounds} step {step}");
+                    let nt = r.0 + rng.gen_range(0.0..10.0);
+                    cal.update(r.1, nt);
+                    reference.update(r.1, nt);
+                }
+            }
         }
     }
 
