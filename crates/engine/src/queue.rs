@@ -80,6 +80,9 @@ pub const SLIDE_BELOW: usize = 32_000;
 /// reaches, so in the overflow list.
 const FAR: usize = 1 << 52;
 
+/// The widest bucket: far below the overflow of `t0 + b Δ`.
+const MAX_WIDTH: f64 = 1e300;
+
 /// Buckets advanced between checks of the bucket width.
 const WIDTH_CHECK: u32 = 4096;
 
@@ -129,6 +132,11 @@ impl EventQueue {
         let nb = n.next_power_of_two().max(16);
         self.n = n;
         self.nb = nb;
+        // Buckets narrower than a few units in the last place of the times cannot tell keys
+        // apart, and below ~10^-308 the inverse width would be infinite (and a bucket NaN);
+        // keys all tied, batch after batch, would otherwise narrow them without end.
+        let finest = (4.0 * f64::EPSILON * t0.abs()).max(4.0 * f64::MIN_POSITIVE);
+        let width = width.clamp(finest, MAX_WIDTH);
         self.width = width;
         self.inv_width = 1.0 / width;
         self.mask = nb - 1;
@@ -663,6 +671,35 @@ mod tests {
                     reference.update(r.1, nt);
                 }
             }
+        }
+    }
+
+    /// Batches of keys all tied, each far after the last (the narrowest buckets a calendar
+    /// can make, again and again): the pops stay in order and the width stays bounded below
+    /// by the resolution of the times (narrowed without end, it turned subnormal, its inverse
+    /// infinite, and `peek` never returned).
+    #[test]
+    fn tied_batches_keep_the_width_finite() {
+        for rounds in [false, true] {
+            let n = 4096;
+            let mut cal = EventQueue::default();
+            cal.build((0..n).map(|_| 1.0), 0.0);
+            let mut cal = if rounds { cal.in_rounds() } else { cal };
+            let mut t = 1.0;
+            for batch in 0..30 {
+                for i in 0..n as u32 {
+                    assert_eq!(cal.peek(), (t, i), "rounds {rounds} batch {batch}");
+                    cal.update(i, t + 10.0);
+                }
+                t += 10.0;
+            }
+            // Each batch in one bucket narrows the buckets 64-fold (4096 events in one):
+            // without a floor, 4 · 10^-4 / 64^29 ≈ 10^-56 by now, and subnormal after ~170.
+            assert!(
+                cal.width >= 4.0 * f64::EPSILON && cal.inv_width.is_finite(),
+                "rounds {rounds}: width {}",
+                cal.width
+            );
         }
     }
 
