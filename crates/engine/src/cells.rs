@@ -261,7 +261,14 @@ impl Cells {
     pub fn bounds(&self, c: usize) -> (f64, f64) {
         // From the table of edges, the values `c w` and `(c + 1) w` (or `L` for the last cell)
         // would take.
-        (self.edges[c], self.edges[c + 1])
+        (self.edge(c), self.edge(c + 1))
+    }
+
+    /// Edge `c` (`0..=M`) along an axis: the lower edge of cell `c`, and the upper one of
+    /// cell `c − 1` (`L` for the last).
+    #[inline(always)]
+    pub fn edge(&self, c: usize) -> f64 {
+        self.edges[c]
     }
 
     /// First sphere of a cell.

@@ -94,14 +94,18 @@ pub fn exit_time(x: f64, v: f64, lo: f64, hi: f64) -> Option<(f64, i8)> {
 /// otherwise.
 #[inline(always)]
 pub fn exit_time_or_inf(x: f64, v: f64, lo: f64, hi: f64) -> (f64, i8) {
-    let up = v > 0.0;
     // An index, not a branch: the compiler would branch on `if up { hi } else { lo }`.
-    let bound = [lo, hi][usize::from(up)];
+    exit_time_to(x, v, [lo, hi][usize::from(v > 0.0)])
+}
+
+/// [`exit_time_or_inf`] with the bound already chosen: `hi` when `v > 0`, `lo` otherwise.
+#[inline(always)]
+pub fn exit_time_to(x: f64, v: f64, bound: f64) -> (f64, i8) {
     let tau = ((bound - x) / v).max(0.0);
     if v == 0.0 {
         (f64::INFINITY, 0)
     } else {
-        (tau, if up { 1 } else { -1 })
+        (tau, if v > 0.0 { 1 } else { -1 })
     }
 }
 

@@ -28,7 +28,7 @@ use crate::init;
 use crate::observables::{Layout, ObservableSet};
 use crate::params::Scene;
 use crate::particles::Kin;
-use crate::predict::{exit_time_or_inf, pair_time_or_inf, pair_time_or_inf2};
+use crate::predict::{exit_time_or_inf, exit_time_to, pair_time_or_inf, pair_time_or_inf2};
 use crate::queue::EventQueue;
 use crate::snapshot::Snapshot;
 use crate::stats::Blocks;
@@ -1085,17 +1085,18 @@ impl Engine {
         let c = Cells::unpack(k.cell);
         let mut best = (f64::INFINITY, 0u8, 0i8);
         for (a, &ca) in c.iter().enumerate() {
-            let (lo, hi) = self.cells.bounds(ca);
-            let (x, v, lo, hi) = if a == 0 && F == MOVING {
+            let (tau, dir) = if a == 0 && F == MOVING {
                 // In the frame of the row: the position from the column's lower edge (nearest
                 // image) and the velocity relative to the row.
+                let (lo, hi) = self.cells.bounds(ca);
                 let s = self.bnd.row_offset(c[1], k.t);
                 let xi = self.bnd.nearest_x(k.r[0] - s - lo);
-                (xi, k.v[0] - self.bnd.row_velocity(c[1]), 0.0, hi - lo)
+                exit_time_or_inf(xi, k.v[0] - self.bnd.row_velocity(c[1]), 0.0, hi - lo)
             } else {
-                (k.r[a], k.v[a], lo, hi)
+                // The edge ahead: the upper one when moving up, else the lower.
+                let v = k.v[a];
+                exit_time_to(k.r[a], v, self.cells.edge(ca + usize::from(v > 0.0)))
             };
-            let (tau, dir) = exit_time_or_inf(x, v, lo, hi);
             let t = (k.t + tau).max(self.now);
             let earlier = t < best.0;
             best.0 = if earlier { t } else { best.0 };
