@@ -175,6 +175,7 @@ impl Cells {
             ];
             [q[0] * l, q[1] * l, q[2] * l]
         });
+        let w = l / m as f64;
         Cells {
             full_offsets,
             face_offsets,
@@ -186,10 +187,10 @@ impl Cells {
             padded_code,
             shifts,
             m,
-            w: l / m as f64,
+            w,
             l,
             edges: (0..=m)
-                .map(|c| if c == m { l } else { c as f64 * (l / m as f64) })
+                .map(|c| if c == m { l } else { c as f64 * w })
                 .collect(),
             head: vec![NONE; m * m * m],
             // One more slot, always NONE: the "next" of an empty cell's head (see `next_of`).

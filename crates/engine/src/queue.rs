@@ -9,13 +9,12 @@
 //! the buckets up to the next multiple of `nb` (a round), and a key beyond waits. The overflow
 //! list is laid out again each time `c` reaches a multiple of `nb` (its keys all lie beyond
 //! that point, since they lay beyond the end when placed), so a list holds the keys of one
-//! bucket only. `Δ` is chosen so
-//! that a bucket holds about two events, so the earliest event of the current bucket is found
-//! by a linear scan of its list, and remembered until it, or a key placed before it, changes.
-//! Keys at or before the current bucket join it. Every placement uses the same `b(t)`, which
-//! is monotone in `t`, so the calendar pops exactly the order a global heap would. [`HeapQueue`] is such a global
-//! indexed binary heap, and [`ReferenceQueue`] the slow, exact version (a linear scan) that
-//! both are tested against.
+//! bucket only. `Δ` is chosen so that a bucket holds about two events, so the earliest event
+//! of the current bucket is found by a linear scan of its list, and remembered until it, or a
+//! key placed before it, changes. Keys at or before the current bucket join it. Every
+//! placement uses the same `b(t)`, which is monotone in `t`, so the calendar pops exactly the
+//! order a global heap would. [`HeapQueue`] is such a global indexed binary heap, and
+//! [`ReferenceQueue`] the slow, exact version (a linear scan) that both are tested against.
 
 const NONE: u32 = u32::MAX;
 
@@ -48,8 +47,8 @@ pub struct EventQueue {
     cur: usize,
     /// Whether the lists hold the `nb` buckets after the current one ([`SLIDE_BELOW`]).
     slide: bool,
-    /// Buckets advanced in a row without an event: past `nb`, every key waits in the overflow
-    /// list, and the calendar jumps to the earliest.
+    /// Buckets advanced in a row without an event: past `nb`, every key lies beyond them, and
+    /// the calendar starts again from the earliest ([`EventQueue::restart_at_earliest`]).
     empty_run: usize,
     /// The earliest `(key, sphere)` of the current bucket, when known.
     min: Option<(f64, u32)>,
@@ -172,8 +171,7 @@ impl EventQueue {
             };
             // From the bucket of the last event, not from where a run of empty buckets has
             // got to (ahead of the present time, where the next keys would all be clamped).
-            let from = self.cur - self.empty_run.min(self.cur);
-            let start = self.t0 + from as f64 * self.width;
+            let start = self.t0 + self.last_event_bucket() as f64 * self.width;
             let resized = self.resized + 1;
             self.rebuild_with(self.width * factor.clamp(1.0 / 64.0, 64.0), start);
             self.resized = resized;
@@ -312,7 +310,7 @@ impl EventQueue {
         let t_min = self.key.iter().copied().fold(f64::INFINITY, f64::min);
         if !t_min.is_finite() {
             // Every key is `∞` and waits in the overflow list: the lists are empty.
-            self.cur -= self.empty_run.min(self.cur);
+            self.cur = self.last_event_bucket();
             self.empty_run = 0;
             self.advanced = 0;
             self.moved = 0;
@@ -322,6 +320,13 @@ impl EventQueue {
         }
         self.rebuild_with(self.width, t_min);
         true
+    }
+
+    /// The bucket where the current run of empty buckets began: that of the last event (or
+    /// of the last lay-out that listed a key, or rebuild), at or before the present time.
+    #[inline]
+    fn last_event_bucket(&self) -> usize {
+        self.cur - self.empty_run.min(self.cur)
     }
 
     /// Places every key of the overflow list again: those within `nb` buckets of the current
