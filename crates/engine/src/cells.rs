@@ -193,8 +193,7 @@ impl Cells {
                 .map(|c| if c == m { l } else { c as f64 * w })
                 .collect(),
             head: vec![NONE; m * m * m],
-            // One more slot, always NONE: the "next" of an empty cell's head (see `next_of`).
-            next: vec![NONE; n + 1],
+            next: vec![NONE; n],
             prev: vec![NONE; n],
             plans: Vec::new(),
             plans_k: usize::MAX,
@@ -276,13 +275,6 @@ impl Cells {
     #[inline(always)]
     pub fn head(&self, cell: u32) -> u32 {
         self.head[cell as usize]
-    }
-
-    /// The sphere after `p` in its cell, or `NONE` when `p` is `NONE` (the head of an empty
-    /// cell): `NONE` reads the last slot, which is always `NONE`, so there is no branch.
-    #[inline(always)]
-    pub fn next_of(&self, p: u32) -> u32 {
-        self.next[(p as usize).min(self.next.len() - 1)]
     }
 
     /// Next sphere in the same cell.

@@ -625,11 +625,12 @@ impl Engine {
         // The cells of a dilute gas are mostly empty, and a branch on whether a cell is would
         // be mispredicted about as often as not. The fast paths therefore gather the head of
         // every cell without a branch (a slot is written either way and kept only for a
-        // sphere), try any further spheres of a cell at once (rarer), and then the heads.
-        // Each walk keeps its own array of heads (`walk_interior`, `walk_padded`,
-        // `walk_comoving`, ...), and takes each head with `head_trying_further`: a shared
-        // helper taking the array and its length by reference measured 3–9% slower. The walks
-        // are compiled for 9 and 27 cells, so the array of heads is as long as the scan.
+        // sphere), and then try the heads two at a time, each pair of heads followed by the
+        // further spheres of their cells (rarer: their links are read for the heads only,
+        // not for every cell of the scan). Each walk keeps its own array of heads
+        // (`walk_interior`, `walk_padded`, `walk_comoving`, ...): a shared helper taking the
+        // array and its length by reference measured 3–9% slower. The walks are compiled for
+        // 9 and 27 cells, so the array of heads is as long as the scan.
         if let Some(offsets) = self.cells.interior_offsets(c, scan) {
             let base = self.cells.index(c) as isize;
             match offsets {
@@ -672,9 +673,7 @@ impl Engine {
         let mut heads = [NONE; K];
         let mut n = 0;
         for &o in offsets {
-            let plain = || (NO_SHIFT, -0.0);
-            let h =
-                self.head_trying_further::<false>(i, ri, vi, (base + o) as u32, plain, full, best);
+            let h = self.cells.head((base + o) as u32);
             heads[n] = h;
             n += usize::from(h != NONE);
         }
@@ -738,9 +737,8 @@ impl Engine {
             let row = (nz as usize * m + ny) * m;
             for xx in x_lo..=x_hi {
                 let (nx, qx) = self.cells.wrap(xx);
-                let image = || ([sx0 + qx as f64 * l, sy, qz as f64 * l], svx);
                 let cell = (row + nx as usize) as u32;
-                let h = self.head_trying_further::<false>(i, ri, vi, cell, image, full, best);
+                let h = self.cells.head(cell);
                 heads[n] = (h, qx as i8, qz as i8);
                 n += usize::from(h != NONE);
             }
@@ -777,9 +775,8 @@ impl Engine {
         let mut n = 0;
         for &o in offsets {
             let pc = (base as isize + o) as usize;
-            let (cell, shift) = self.cells.padded_target(pc);
-            let image = || (shift, 0.0);
-            let h = self.head_trying_further::<false>(i, ri, vi, cell, image, full, best);
+            let (cell, _) = self.cells.padded_target(pc);
+            let h = self.cells.head(cell);
             heads[n] = (h, pc as u32);
             n += usize::from(h != NONE);
         }
@@ -902,8 +899,7 @@ impl Engine {
                     let x = span.x0 as usize + j;
                     let x = if x >= m { x - m } else { x };
                     let cell = (row + x) as u32;
-                    let own = || image(code);
-                    let h = self.head_trying_further::<true>(i, ri, vi, cell, own, full, best);
+                    let h = self.cells.head(cell);
                     heads[n] = h;
                     if IMAGES {
                         codes[n] = code;
@@ -924,31 +920,6 @@ impl Engine {
             full,
             best,
         );
-    }
-
-    /// The first sphere of `cell` (`NONE` if empty), for the walk to gather; the further
-    /// spheres of the cell, rarer in a dilute gas, are tried against i at once, seen through
-    /// `image()` (position shift, `v_x` shift), computed only for them.
-    #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
-    #[inline(always)]
-    fn head_trying_further<const NEAREST_X: bool>(
-        &self,
-        i: u32,
-        ri: V3,
-        vi: V3,
-        cell: u32,
-        image: impl Fn() -> (V3, f64),
-        full: bool,
-        best: &mut (f64, u32, u32),
-    ) -> u32 {
-        let h = self.cells.head(cell);
-        let mut p = self.cells.next_of(h);
-        while p != NONE {
-            let (shift, svx) = image();
-            self.try_pair::<NEAREST_X>(i, ri, vi, p, shift, svx, full, best);
-            p = self.cells.next(p);
-        }
-        h
     }
 
     /// Earliest collision of sphere i (at `ri` now, velocity `vi`) with the spheres of one
@@ -973,9 +944,11 @@ impl Engine {
         }
     }
 
-    /// [`Engine::try_pair`] for the `n` gathered spheres `get(0..n)` (sphere, image shift,
-    /// `v_x` shift), in that order, two at a time; `full` for a full scan (see
-    /// [`Engine::try_pair2`]).
+    /// [`Engine::try_pair`] for the `n` gathered heads `get(0..n)` (sphere, image shift,
+    /// `v_x` shift) and the further spheres of their cells: the heads in that order, two at a
+    /// time, each pair followed by the further spheres of its two cells, seen through the
+    /// heads' images; `full` for a full scan (see [`Engine::try_pair2`]). The order is fixed
+    /// by the cells' lists, and of equal times the first found stays.
     #[allow(clippy::too_many_arguments)] // The hot loop's state, passed by value on purpose.
     #[inline(always)]
     fn try_listed<const NEAREST_X: bool>(
@@ -988,13 +961,21 @@ impl Engine {
         full: bool,
         best: &mut (f64, u32, u32),
     ) {
-        // An odd last sphere is tried in both lanes: the same time twice, and of equal times
-        // the first found stays, so the result is that of trying it once (without a branch on
-        // whether `n` is odd).
+        // An odd last head is tried in both lanes, and the further spheres of its cell twice:
+        // the same times twice, and of equal times the first found stays, so the result is
+        // that of trying them once (without a branch on whether `n` is odd).
         let mut k = 0;
         while k < n {
             let b = (k + 1).min(n - 1);
-            self.try_pair2::<NEAREST_X>(i, ri, vi, get(k), get(b), full, best);
+            let (a, b) = (get(k), get(b));
+            self.try_pair2::<NEAREST_X>(i, ri, vi, a, b, full, best);
+            for (h, shift, svx) in [a, b] {
+                let mut p = self.cells.next(h);
+                while p != NONE {
+                    self.try_pair::<NEAREST_X>(i, ri, vi, p, shift, svx, full, best);
+                    p = self.cells.next(p);
+                }
+            }
             k += 2;
         }
     }
@@ -1629,24 +1610,35 @@ mod tests {
         }
     }
 
-    /// The walks of the rows next to the sheared faces (ghost-layer offsets on one side, the
-    /// Lees–Edwards row across) find, for every sphere there and every scan, the same earliest
-    /// collision as the general walk, as the shear offset passes several cell widths.
+    /// The fast walks (interior offsets, the ghost layer at periodic faces, and at the rows
+    /// next to the sheared faces the ghost-layer offsets on one side and the Lees–Edwards row
+    /// across) find, for every sphere and every scan, the same earliest collision as the
+    /// general walk, which visits each cell's list in order: with shear, as its offset passes
+    /// several cell widths, and without. Dense cells of one diameter put several spheres in a
+    /// cell, so the further spheres of the cells are tried too.
     #[test]
-    fn sheared_row_walks_find_what_the_general_walk_finds() {
+    fn fast_walks_find_what_the_general_walk_finds() {
         let faces = [-1i8, 1]
             .into_iter()
             .flat_map(|dir| (0..3).map(move |dim| Scan::Face { dim, dir }));
         let scans: Vec<Scan> = std::iter::once(Scan::Full).chain(faces).collect();
-        for (n, phi, cell_size) in [(400, 0.05, None), (300, 0.2, Some(1.0)), (60, 0.01, None)] {
+        let cases = [
+            (400, 0.05, None, 1.0),
+            (300, 0.2, Some(1.0), 1.0),
+            (60, 0.01, None, 1.0),
+            (400, 0.05, None, 0.0),
+            (500, 0.3, Some(1.0), 0.0),
+        ];
+        for (n, phi, cell_size, shear) in cases {
             let mut s = crate::params::Scene::new(n, phi, 0.9, 0.0, 0.1);
             s.cell_size = cell_size;
+            s.shear = shear;
             s.collisions = 100.0;
             s.discard = 10.0;
             let mut e = Engine::new_with_frame(&s, CellFrame::Lab).unwrap();
-            assert_eq!(e.variant(), LAB);
+            assert_eq!(e.variant(), if shear > 0.0 { LAB } else { PLAIN });
             let m = e.cells.m();
-            let (mut checked, mut found) = (0, 0);
+            let (mut checked, mut found, mut at_sheared_rows) = (0, 0, 0);
             let mut ks = std::collections::BTreeSet::new();
             for _ in 0..6 {
                 let next = e.collisions() + n as u64;
@@ -1654,25 +1646,29 @@ mod tests {
                 ks.insert(e.bnd.k());
                 for i in 0..n as u32 {
                     let c = Cells::unpack(e.kin[i as usize].cell);
-                    if c[1] != 0 && c[1] + 1 != m {
-                        continue;
-                    }
                     for &scan in &scans {
                         let mut fast = (f64::INFINITY, NONE, 0);
-                        e.scan_collisions::<LAB>(i, scan, &mut fast);
+                        if shear > 0.0 {
+                            e.scan_collisions::<LAB>(i, scan, &mut fast);
+                        } else {
+                            e.scan_collisions::<PLAIN>(i, scan, &mut fast);
+                        }
                         let mut general = (f64::INFINITY, NONE, 0);
                         e.scan_general(i, scan, &mut general);
                         assert_eq!(fast, general, "n {n} sphere {i} cell {c:?} {scan:?}");
                         checked += 1;
                         found += usize::from(fast.0.is_finite());
+                        at_sheared_rows += usize::from(c[1] == 0 || c[1] + 1 == m);
                     }
                 }
             }
             assert!(
-                checked > 200 && found > 20,
-                "{checked} scans, {found} collisions"
+                checked > 2000 && found > 200 && at_sheared_rows > 200,
+                "{checked} scans, {found} collisions, {at_sheared_rows} at the sheared rows"
             );
-            assert!(ks.len() > 1, "the window shift never changed: {ks:?}");
+            if shear > 0.0 {
+                assert!(ks.len() > 1, "the window shift never changed: {ks:?}");
+            }
         }
     }
 }
