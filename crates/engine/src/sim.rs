@@ -614,12 +614,27 @@ impl Engine {
     /// Earliest collision of sphere i among the cells of `scan`, given now.
     #[inline(always)]
     fn scan_collisions<const F: u8>(&self, i: u32, scan: Scan, best: &mut (f64, u32, u32)) {
-        let now = self.now;
         let ki = self.kin[i as usize];
-        let ri = ki.pos_at(now);
-        let c = Cells::unpack(ki.cell);
+        let ri = ki.pos_at(self.now);
+        self.scan_from::<F>(i, ri, ki.v, Cells::unpack(ki.cell), scan, best);
+    }
+
+    /// [`Engine::scan_collisions`] for sphere i at `ri` now, with velocity `vi`, in cell `c`
+    /// (as the sphere holds them: for a sphere just brought to the present, which a crossing
+    /// has, its stored position is `ri`).
+    #[inline(always)]
+    fn scan_from<const F: u8>(
+        &self,
+        i: u32,
+        ri: V3,
+        vi: V3,
+        c: [usize; 3],
+        scan: Scan,
+        best: &mut (f64, u32, u32),
+    ) {
+        let now = self.now;
         if F == MOVING {
-            self.scan_comoving(i, ri, ki.v, c, scan, best);
+            self.scan_comoving(i, ri, vi, c, scan, best);
             return;
         }
         // The cells of a dilute gas are mostly empty, and a branch on whether a cell is would
@@ -634,25 +649,25 @@ impl Engine {
         if let Some(offsets) = self.cells.interior_offsets(c, scan) {
             let base = self.cells.index(c) as isize;
             match offsets {
-                Offsets::Face(o) => self.walk_interior(i, ri, ki.v, base, o, best),
-                Offsets::Full(o) => self.walk_interior(i, ri, ki.v, base, o, best),
+                Offsets::Face(o) => self.walk_interior(i, ri, vi, base, o, best),
+                Offsets::Full(o) => self.walk_interior(i, ri, vi, base, o, best),
                 _ => unreachable!("interior offsets are whole faces or neighbourhoods"),
             }
         } else if let Some((base, offsets)) = self.cells.padded_offsets(c, scan, F == LAB) {
-            self.walk_padded_any(i, ri, ki.v, base, offsets, best);
+            self.walk_padded_any(i, ri, vi, base, offsets, best);
         } else if let Some((base, offsets, le)) =
             self.cells.sheared_row_offsets(c, scan).filter(|_| F == LAB)
         {
             // A row next to a sheared face: the rows on this side through the ghost layer,
             // the row across through the Lees–Edwards image.
-            self.walk_padded_any(i, ri, ki.v, base, offsets, best);
+            self.walk_padded_any(i, ri, vi, base, offsets, best);
             if le != 0 {
-                self.walk_across(i, ri, ki.v, c, scan, le, best);
+                self.walk_across(i, ri, vi, c, scan, le, best);
             }
         } else {
             self.cells
                 .for_each_neighbour_general(c, scan, &self.bnd, now, |cell, shift, svx| {
-                    self.scan_cell::<false>(i, ri, ki.v, cell, shift, svx, best);
+                    self.scan_cell::<false>(i, ri, vi, cell, shift, svx, best);
                 });
         }
     }
@@ -1078,7 +1093,10 @@ impl Engine {
                 let v = k.v[a];
                 exit_time_to(k.r[a], v, self.cells.edge(ca + usize::from(v > 0.0)))
             };
-            let t = (k.t + tau).max(self.now);
+            // `max(now)` as a select: the same value (now is never NaN, and a NaN time gives
+            // now either way), without the code that `f64::max` needs for a NaN operand.
+            let t = k.t + tau;
+            let t = if t > self.now { t } else { self.now };
             let earlier = t < best.0;
             best.0 = if earlier { t } else { best.0 };
             best.1 = if earlier { a as u8 } else { best.1 };
@@ -1150,7 +1168,8 @@ impl Engine {
         }
         let mut p = self.ev[iu];
         let mut best = (p.coll_t, p.partner, p.partner_stamp);
-        self.scan_collisions::<F>(i, Scan::Face { dim, dir }, &mut best);
+        let Kin { r, v, .. } = self.kin[iu];
+        self.scan_from::<F>(i, r, v, c, Scan::Face { dim, dir }, &mut best);
         (p.coll_t, p.partner, p.partner_stamp) = best;
         (p.cross_t, p.cross_dim, p.cross_dir) = self.crossing::<F>(i);
         self.ev[iu] = p;
