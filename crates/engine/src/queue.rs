@@ -86,10 +86,15 @@ const MAX_WIDTH: f64 = 1e300;
 const WIDTH_CHECK: u32 = 4096;
 
 impl EventQueue {
-    /// Builds the calendar from the key of every sphere `0..n`, at time `now`.
+    /// Builds the calendar from the key of every sphere `0..n`, at time `now` (keys are times:
+    /// `+0.0` or later, see [`EventQueue::update`]).
     pub fn build(&mut self, keys: impl Iterator<Item = f64>, now: f64) {
         self.key.clear();
         self.key.extend(keys);
+        debug_assert!(
+            self.key.iter().all(|k| k.is_sign_positive() || k.is_nan()),
+            "a negative key"
+        );
         let n = self.key.len();
         let (mut sum, mut count) = (0.0, 0usize);
         for &k in &self.key {
@@ -258,21 +263,24 @@ impl EventQueue {
             }
             self.empty_run = 0;
             // The current bucket holds about two events: a linear scan finds its earliest.
-            let mut best = (self.key[p as usize], p);
+            // Keys are times, never negative, so their bits order as they do, and `(key,
+            // sphere)` orders as one 96-bit integer: one comparison, and selects (which of
+            // two random keys is earlier is a coin toss for a branch; on the `f64`s the
+            // compiler made one).
+            let order = |k: u64, p: u32| (u128::from(k) << 32) | u128::from(p);
+            let mut best = (self.key[p as usize].to_bits(), p);
             let mut count = 0u32;
             while p != NONE {
-                let kp = (self.key[p as usize], p);
-                // Which of two random keys is earlier is a coin toss for a branch: select.
-                let earlier = (kp.0 < best.0) | ((kp.0 == best.0) & (kp.1 < best.1));
-                best.0 = if earlier { kp.0 } else { best.0 };
-                best.1 = if earlier { kp.1 } else { best.1 };
+                let kp = self.key[p as usize].to_bits();
+                let earlier = order(kp, p) < order(best.0, best.1);
+                best = std::hint::select_unpredictable(earlier, (kp, p), best);
                 count += 1;
                 p = self.next[p as usize];
             }
             // Counted once per bucket, without a branch.
             self.moved += count * u32::from(self.fresh);
             self.fresh = false;
-            self.min = Some(best);
+            self.min = Some((f64::from_bits(best.0), best.1));
         }
     }
 
@@ -392,9 +400,14 @@ impl EventQueue {
         crate::hint::prefetch(&self.prev[i]);
     }
 
-    /// Sets the key of sphere `i`.
+    /// Sets the key of sphere `i`: a time, not negative (`+0.0` at the earliest; `∞` for no
+    /// event).
     #[inline]
     pub fn update(&mut self, i: u32, t: f64) {
+        debug_assert!(
+            t.is_sign_positive() || t.is_nan(),
+            "key {t} of sphere {i} is negative"
+        );
         if let Some(m) = self.min {
             if m.1 == i {
                 self.min = None;
