@@ -193,8 +193,10 @@ impl Cells {
                 .map(|c| if c == m { l } else { c as f64 * w })
                 .collect(),
             head: vec![NONE; m * m * m],
-            next: vec![NONE; n],
-            prev: vec![NONE; n],
+            // One more slot each, never read: it takes the writes meant for "no sphere", so
+            // that linking and unlinking do not branch on whether a neighbour exists.
+            next: vec![NONE; n + 1],
+            prev: vec![NONE; n + 1],
             plans: Vec::new(),
             plans_k: usize::MAX,
         }
@@ -375,28 +377,35 @@ impl Cells {
         n
     }
 
+    /// The slot a link to sphere `p` writes: `p`, or the spare one for `NONE`.
+    #[inline(always)]
+    fn slot(&self, p: u32) -> usize {
+        (p as usize).min(self.prev.len() - 1)
+    }
+
     /// Puts sphere `p` at the front of `cell`.
     pub fn insert(&mut self, p: u32, cell: u32) {
         let h = self.head[cell as usize];
         self.next[p as usize] = h;
         self.prev[p as usize] = NONE;
-        if h != NONE {
-            self.prev[h as usize] = p;
-        }
+        let s = self.slot(h);
+        self.prev[s] = p;
         self.head[cell as usize] = p;
     }
 
     /// Takes sphere `p` out of `cell`.
     pub fn remove(&mut self, p: u32, cell: u32) {
         let (pr, nx) = (self.prev[p as usize], self.next[p as usize]);
-        if pr == NONE {
-            self.head[cell as usize] = nx;
-        } else {
-            self.next[pr as usize] = nx;
-        }
-        if nx != NONE {
-            self.prev[nx as usize] = pr;
-        }
+        // The head moves on only when p was the first; the link before p (the spare slot
+        // when there is none) is set either way. Whether p is first, or last, is a coin toss
+        // for a branch.
+        let c = cell as usize;
+        let first = pr == NONE;
+        self.head[c] = std::hint::select_unpredictable(first, nx, self.head[c]);
+        let s = self.slot(pr);
+        self.next[s] = nx;
+        let s = self.slot(nx);
+        self.prev[s] = pr;
     }
 
     /// Bytes held.

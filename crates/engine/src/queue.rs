@@ -366,27 +366,23 @@ impl EventQueue {
     pub fn ahead(&mut self) -> u32 {
         let first = self.cur + 1;
         let last = self.cur + AHEAD;
-        // Written with selects: whether a list has ended, or the current bucket has moved on,
-        // is a coin toss for a branch. Out of the look-ahead's buckets: start at the first.
+        // Written with selects (`select_unpredictable`, which the compiler keeps as such):
+        // whether a list has ended, or the current bucket has moved on, is a coin toss for a
+        // branch. Out of the look-ahead's buckets: start at the first.
+        use std::hint::select_unpredictable as select;
         let out = (self.ahead_bucket < first) | (self.ahead_bucket > last);
-        let bucket = if out { first } else { self.ahead_bucket };
-        let from = if out { NONE } else { self.ahead_node };
-        let slot = if from == NONE {
-            self.header(bucket & self.mask)
-        } else {
-            from as usize
-        };
+        let bucket = select(out, first, self.ahead_bucket);
+        let from = select(out, NONE, self.ahead_node);
+        let slot = select(from == NONE, self.header(bucket & self.mask), from as usize);
         let node = self.next[slot];
         // Past the end of a list, on to the next bucket's first node (from the last bucket,
-        // back to the first one's); an empty one there is skipped at the next call.
+        // back to the first one's); an empty one there is skipped at the next call. That
+        // first node is read either way.
         let end = node == NONE;
-        let following = if bucket < last { bucket + 1 } else { first };
-        let node = if end {
-            self.next[self.header(following & self.mask)]
-        } else {
-            node
-        };
-        self.ahead_bucket = if end { following } else { bucket };
+        let following = select(bucket < last, bucket + 1, first);
+        let next_first = self.next[self.header(following & self.mask)];
+        let node = select(end, next_first, node);
+        self.ahead_bucket = select(end, following, bucket);
         self.ahead_node = node;
         node
     }
