@@ -221,20 +221,36 @@ impl EventQueue {
                 }
             }
         }
-        // The first bucket whose keys wait in the overflow list.
-        let end = if self.slide {
-            self.cur + self.nb
-        } else {
-            (self.cur | self.mask) + 1
-        };
-        let list = if b < end { b & self.mask } else { self.nb };
-        let hdr = self.header(list);
+        let hdr = self.header_of(b);
         let h = self.next[hdr];
         self.next[i as usize] = h;
         self.prev[i as usize] = hdr as u32;
         let s = self.slot(h);
         self.prev[s] = i;
         self.next[hdr] = i;
+    }
+
+    /// The header node of the list that holds bucket `b` (at or after the current one).
+    #[inline(always)]
+    fn header_of(&self, b: usize) -> usize {
+        // The first bucket whose keys wait in the overflow list.
+        let end = if self.slide {
+            self.cur + self.nb
+        } else {
+            (self.cur | self.mask) + 1
+        };
+        self.header(if b < end { b & self.mask } else { self.nb })
+    }
+
+    /// The memory that placing a key `t` will read first (the header of its list), asked
+    /// for early: a key is known some work before it is set, and beyond the first-level
+    /// cache the header is a wait in the middle of the event. Only a hint.
+    #[inline(always)]
+    pub fn prefetch_key(&self, t: f64) {
+        // (Before the calendar is built there is nothing to ask for.)
+        if let Some(h) = self.next.get(self.header_of(self.bucket(t).max(self.cur))) {
+            crate::hint::prefetch(h);
+        }
     }
 
     /// Takes sphere i out of its bucket or overflow list.

@@ -1168,10 +1168,14 @@ impl Engine {
         }
         let mut p = self.ev[iu];
         let mut best = (p.coll_t, p.partner, p.partner_stamp);
+        // The next crossing first: the new key is the earlier of it and the collision kept,
+        // unless the scan finds an earlier one (rarer), so its place in the calendar can be
+        // asked for before the scan.
+        (p.cross_t, p.cross_dim, p.cross_dir) = self.crossing::<F>(i);
+        self.queue.prefetch_key(p.key());
         let Kin { r, v, .. } = self.kin[iu];
         self.scan_from::<F>(i, r, v, c, Scan::Face { dim, dir }, &mut best);
         (p.coll_t, p.partner, p.partner_stamp) = best;
-        (p.cross_t, p.cross_dim, p.cross_dir) = self.crossing::<F>(i);
         self.ev[iu] = p;
         self.queue.update(i, p.key());
     }
