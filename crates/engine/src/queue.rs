@@ -765,6 +765,18 @@ mod tests {
         );
     }
 
+    /// A key below 0 (or −0.0) would sort after every other in the bucket scan, whose keys'
+    /// bits must order as the keys do; debug builds refuse one. (The engine gives none:
+    /// `Engine::next_epoch_from_now`. Clamping keys here instead ran 5–9% slower.)
+    #[test]
+    #[cfg(debug_assertions)]
+    #[should_panic(expected = "is negative")]
+    fn a_negative_key_is_refused_in_debug_builds() {
+        let mut cal = EventQueue::default();
+        cal.build([0.0, 1.0].into_iter(), 0.0);
+        cal.update(0, -1e-13);
+    }
+
     /// Drives the calendar, the heap and the reference with the access pattern of the event
     /// loop (pop the earliest, give it a later key; sometimes move any key, with ties and
     /// infinities) and requires the same earliest event at every step.

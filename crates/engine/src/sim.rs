@@ -1286,12 +1286,25 @@ impl Engine {
         self.queue.update(i, p.key());
     }
 
+    /// The time of the next epoch event, not before the present: a synchronisation point
+    /// that falls within rounding of an epoch time rebases the clock to 0 with that epoch a
+    /// few units in the last place behind it, and it runs now (otherwise the clock would
+    /// step back, below 0).
+    fn next_epoch_from_now(&self) -> f64 {
+        let t = self.bnd.next_epoch_time();
+        if t < self.now {
+            self.now
+        } else {
+            t
+        }
+    }
+
     /// The Lees–Edwards offset passed a cell width (lab-frame cells: the top row gains a
     /// column of neighbours), or adjacent rows slid by another cell width (co-moving cells:
     /// every row gains a column of neighbours in the row above).
     fn epoch_event<const F: u8>(&mut self) {
         self.bnd.advance_epoch();
-        self.next_epoch = self.bnd.next_epoch_time();
+        self.next_epoch = self.next_epoch_from_now();
         if F == MOVING {
             self.cells.prepare_plans(self.bnd.slide(self.now).k);
         }
@@ -1459,7 +1472,7 @@ impl Engine {
         }
         self.queue
             .build(self.ev.iter().map(Predicted::key), self.now);
-        self.next_epoch = self.bnd.next_epoch_time();
+        self.next_epoch = self.next_epoch_from_now();
         self.same_time = 0;
     }
 
@@ -1631,6 +1644,48 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A synchronisation point that falls just before an epoch time rebases the clock to 0
+    /// with that epoch a few units in the last place behind it (a negative time): the next
+    /// epoch then runs at 0, and the clock never steps back below it (the calendar takes no
+    /// key below 0). Searched over boxes, grids and shear rates until such a state shows.
+    #[test]
+    fn an_epoch_just_behind_a_rebased_clock_runs_now() {
+        use rand::{Rng, SeedableRng};
+        let mut s = crate::params::Scene::new(60, 0.05, 0.9, 0.0, 0.1);
+        s.collisions = 10.0;
+        s.discard = 1.0;
+        let mut e = Engine::new(&s).unwrap();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
+        let mut behind = 0;
+        for _ in 0..2000 {
+            let (m, l, gamma) = (
+                rng.gen_range(3..30usize),
+                rng.gen_range(3.0..100.0),
+                rng.gen_range(0.01..2.0),
+            );
+            let mut b = if rng.gen_bool(0.5) {
+                Boundary::new_comoving(l, gamma, m.max(7))
+            } else {
+                Boundary::new(l, gamma, m)
+            };
+            let target: f64 = rng.gen_range(1.0..2000.0);
+            while b.next_epoch_time() <= target {
+                b.advance_epoch();
+            }
+            // The last time before the epoch, as the clock at a sync there.
+            b.rebase(f64::from_bits(b.next_epoch_time().to_bits() - 1));
+            e.bnd = b;
+            e.now = 0.0;
+            let t = e.next_epoch_from_now();
+            assert!(t >= 0.0, "next epoch at {t}");
+            behind += usize::from(e.bnd.next_epoch_time() < 0.0);
+        }
+        assert!(
+            behind > 10,
+            "no state with the epoch behind the clock: {behind}"
+        );
     }
 
     /// The fast walks (interior offsets, the ghost layer at periodic faces, and at the rows
