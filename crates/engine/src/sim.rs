@@ -634,7 +634,9 @@ impl Engine {
     ) {
         let now = self.now;
         if F == MOVING {
-            self.scan_comoving(i, ri, vi, c, scan, best);
+            // The runs of the co-moving plan of `scan` ([`Cells::comoving_plan`]).
+            let plan = self.cells.comoving_plan(c, scan, self.bnd.slide(now));
+            self.walk_comoving(i, ri, vi, c, &plan, matches!(scan, Scan::Full), best);
             return;
         }
         // The cells of a dilute gas are mostly empty, and a branch on whether a cell is would
@@ -807,21 +809,6 @@ impl Engine {
             full,
             best,
         );
-    }
-
-    /// The co-moving scan of `scan`: the runs of [`Cells::comoving_plan`].
-    #[inline(always)]
-    fn scan_comoving(
-        &self,
-        i: u32,
-        ri: V3,
-        vi: V3,
-        c: [usize; 3],
-        scan: Scan,
-        best: &mut (f64, u32, u32),
-    ) {
-        let plan = self.cells.comoving_plan(c, scan, self.bnd.slide(self.now));
-        self.walk_comoving(i, ri, vi, c, &plan, matches!(scan, Scan::Full), best);
     }
 
     /// The walk of a co-moving plan from cell `c`: every run of columns in every plane, each
