@@ -148,6 +148,24 @@ impl Engine {
                 }
             }
         }
+        if lay.vdf_cell_reference {
+            // The correlations' pair sums take the velocities about the profile and the spins
+            // about their mean: so do their deviations.
+            for cp in Comp::ALL {
+                let k = cp.index();
+                let Some(mo) = lay.corr_moments[k] else {
+                    continue;
+                };
+                let (mut m1, mut m2) = (0.0, 0.0);
+                for i in 0..n {
+                    let x = if k < 3 { c[i][k] } else { om[i][k - 3] };
+                    m1 += x;
+                    m2 += x * x;
+                }
+                s[mo] = m1 / nf;
+                s[mo + 1] = m2 / nf;
+            }
+        }
         if let Some(p) = lay.pressure {
             let mut kin = [0.0; 6];
             for ci in &c {

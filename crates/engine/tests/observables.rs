@@ -146,6 +146,38 @@ fn equilibrium_structure_and_pressure_are_those_of_hard_spheres() {
     }
 }
 
+/// The velocity correlations (Eq. 23) are of the velocities about the imposed profile and the
+/// spins about their mean, normalised by the deviations of the same velocities, whichever
+/// reference the velocity distributions take: with the cell means of Eq. 17 for the
+/// distributions (which changes their moments, below), the same trajectory gives the same
+/// correlations to rounding.
+#[test]
+fn correlations_do_not_depend_on_the_reference_of_the_distributions() {
+    let mut s = scene(1000, 0.05, 0.7, 0.0, 0.5, 1.0);
+    s.collisions = 60.0;
+    s.discard = 20.0;
+    s.stat_cells = 4;
+    let s = with(s, "kurtosis.Cx,corr.CxCx,corr.CxCy,corr.OmzOmz");
+    let mut cells = s.clone();
+    cells.vdf_reference = granular_engine::params::VdfReference::Cells;
+    let (_, a) = run(&s);
+    let (_, b) = run(&cells);
+    // The distributions do see the other reference: the shear across a cell is gone from it.
+    let (ka, kb) = (stat(&a, "kurtosis.Cx").mean, stat(&b, "kurtosis.Cx").mean);
+    assert!((ka - kb).abs() > 1e-3, "kurtosis {ka} and {kb}");
+    for name in ["corr.CxCx", "corr.CxCy", "corr.OmzOmz"] {
+        let (ga, gb) = (&curve(&a, name).y["G"], &curve(&b, name).y["G"]);
+        assert_eq!(ga.len(), gb.len());
+        for (k, (x, y)) in ga.iter().zip(gb).enumerate() {
+            // Shells inside contact hold no pairs: no value either way.
+            assert!(
+                (x.is_nan() && y.is_nan()) || (x - y).abs() <= 1e-9 * (1.0 + x.abs()),
+                "{name} shell {k}: {x} with the profile, {y} with the cell means"
+            );
+        }
+    }
+}
+
 /// Over independent replicas, the spread of the means of a time-correlated quantity (T of a
 /// sheared inelastic gas) matches the reported errors: the standard deviation of the means over
 /// the root-mean-square error is ≈ 1. (Not Σ z²/(R−1): each error comes from ~8–16 batches, so

@@ -249,7 +249,9 @@ pub fn curves(lay: &Layout, blocks: &Blocks, scene: &Scene, evolution: &[[f64; 5
         c.column("g", &est);
         out.insert("gr".into(), c);
         for &(a, bcomp, off) in &lay.corr {
-            let (ma, mb) = (lay.moments[a.index()], lay.moments[bcomp.index()]);
+            // Normalised by the deviations about the reference of the pair sums (Eq. 23 over
+            // σ_a σ_b), whatever the reference of the velocity distributions.
+            let (ma, mb) = (lay.corr_moments[a.index()], lay.corr_moments[bcomp.index()]);
             let mut c = Curve::new("r", x.clone());
             let est = blocks.estimate_many(nb, |m, o| {
                 let sd = |k: Option<usize>| k.map_or(f64::NAN, |k| (m[k + 1] - m[k] * m[k]).sqrt());

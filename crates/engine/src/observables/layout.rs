@@ -57,6 +57,10 @@ pub struct Layout {
     pub gr: Option<usize>,
     /// Pair sums of ζ_a ζ_b per shell, one block per pair of `corr`.
     pub corr: Vec<(Comp, Comp, usize)>,
+    /// `⟨ζ⟩` and `⟨ζ²⟩` of each component of `corr`, with the reference of its pair sums (the
+    /// imposed profile, the mean spin): they normalise the correlations. The first two
+    /// moments of `moments`, unless the velocity distributions use the cell means.
+    pub corr_moments: [Option<usize>; COMPONENTS],
     /// Statistics cells per side (Fig. 2 and the Eq. 17 reference).
     pub stat_cells: usize,
     /// Bins of the y-profiles.
@@ -98,13 +102,24 @@ impl Layout {
                 _ => None,
             })
             .collect();
+        let cell_reference = scene.vdf_reference == crate::params::VdfReference::Cells;
+        let in_corr = |c: Comp| corr_pairs.iter().any(|&(a, b)| a == c || b == c);
         let needs_moments = |c: Comp| {
             sampled(c)
                 && (set.has(Observable::Kurtosis(c))
                     || needs_hist(c)
-                    || corr_pairs.iter().any(|&(a, b)| a == c || b == c))
+                    || (in_corr(c) && !cell_reference))
         };
         let moments = Comp::ALL.map(|c| needs_moments(c).then(|| take(4)));
+        let corr_moments = Comp::ALL.map(|c| {
+            in_corr(c).then(|| {
+                if cell_reference {
+                    take(2)
+                } else {
+                    moments[c.index()].expect("the moments of a correlated component")
+                }
+            })
+        });
         let hist = Comp::ALL.map(|c| needs_hist(c).then(|| take(VDF_BINS)));
         let pressure_obs = set.any(|o| {
             matches!(
@@ -145,11 +160,12 @@ impl Layout {
             profile,
             gr,
             corr,
+            corr_moments,
             stat_cells: scene.stat_cells,
             profile_bins,
             gr_bins,
             gr_dr,
-            vdf_cell_reference: scene.vdf_reference == crate::params::VdfReference::Cells,
+            vdf_cell_reference: cell_reference,
             evolution: set.has(Observable::Evolution),
         }
     }
