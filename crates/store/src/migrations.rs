@@ -191,20 +191,48 @@ const TABLES: [&str; 7] = [
     CURVES,
 ];
 
-/// Refuses a store that lacks a table of the current schema (after [`migrate`]): its
-/// queries would fail later with "no such table" and the SQL of the query.
+/// The columns of `table` in `conn`, in order: name and declared type.
+fn columns(conn: &Connection, table: &str) -> Result<Vec<(String, String)>> {
+    let mut stmt = conn.prepare("SELECT name, type FROM pragma_table_info(?1) ORDER BY cid")?;
+    let rows = stmt.query_map([table], |r| Ok((r.get(0)?, r.get(1)?)))?;
+    Ok(rows.collect::<rusqlite::Result<_>>()?)
+}
+
+/// Refuses a store whose tables are not those of the current schema (after [`migrate`]): a
+/// table missing, or a column missing, added, renamed or retyped. Its queries would fail
+/// later with "no such table" or "no such column" and the SQL of the query, some commands
+/// after others had written to it. The columns expected are those the migrations make in an
+/// empty database.
 pub(crate) fn check_tables(conn: &Connection, path: &Path) -> Result<()> {
+    let damaged = |reason: String| StoreError::Damaged {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let mut reference = Connection::open_in_memory()?;
+    migrate(&mut reference, MIGRATIONS, Path::new(":memory:"))?;
     for table in TABLES {
-        let n: i64 = conn.query_row(
-            "SELECT count(*) FROM sqlite_master WHERE type = 'table' AND name = ?1",
-            [table],
-            |r| r.get(0),
-        )?;
-        if n == 0 {
-            return Err(StoreError::Damaged {
-                path: path.to_path_buf(),
-                reason: format!("table {table} is missing"),
-            });
+        let found = columns(conn, table)?;
+        if found.is_empty() {
+            return Err(damaged(format!("table {table} is missing")));
+        }
+        let expected = columns(&reference, table)?;
+        if found != expected {
+            let names = |c: &[(String, String)]| {
+                c.iter()
+                    .map(|(n, t)| format!("{n} {t}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let missing = expected.iter().find(|c| !found.contains(c));
+            let extra = found.iter().find(|c| !expected.contains(c));
+            return Err(damaged(match (missing, extra) {
+                (Some((n, t)), _) => format!("table {table} lacks column {n} {t}"),
+                (None, Some((n, t))) => format!("table {table} has an unknown column {n} {t}"),
+                (None, None) => format!(
+                    "table {table} has its columns in another order ({})",
+                    names(&found)
+                ),
+            }));
         }
     }
     Ok(())

@@ -128,3 +128,41 @@ fn concurrent_opens_of_a_fresh_file_all_succeed() {
     let store = Store::open(&path).unwrap();
     assert_eq!(store.sweeps().unwrap().len(), 8);
 }
+
+/// A store whose tables lost, gained or renamed a column is refused at open, before any
+/// command writes to it, naming the table and the column; the file keeps its bytes.
+#[test]
+fn a_store_with_altered_columns_is_damaged_and_left_untouched() {
+    let cases = [
+        (
+            "ALTER TABLE jobs DROP COLUMN wall_s",
+            "table jobs lacks column wall_s REAL",
+        ),
+        (
+            "ALTER TABLE scalars RENAME COLUMN stderr TO se",
+            "table scalars lacks column stderr REAL",
+        ),
+        (
+            "ALTER TABLE curves ADD COLUMN note TEXT",
+            "table curves has an unknown column note TEXT",
+        ),
+    ];
+    for (k, (sql, reason)) in cases.into_iter().enumerate() {
+        let dir = TempDir::new(&format!("columns{k}"));
+        let path = dir.db();
+        {
+            let mut store = Store::open(&path).unwrap();
+            store.add_sweep("fig6", "{}").unwrap();
+        }
+        Connection::open(&path).unwrap().execute_batch(sql).unwrap();
+        let before = std::fs::read(&path).unwrap();
+        for open in [Store::open, Store::open_existing] {
+            let err = open(&path).unwrap_err();
+            assert!(matches!(err, StoreError::Damaged { .. }), "{sql}: {err:?}");
+            let message = err.to_string();
+            assert!(message.contains(reason), "{sql}: {message}");
+            assert_eq!(message.lines().count(), 1, "{message}");
+        }
+        assert_eq!(std::fs::read(&path).unwrap(), before, "{sql}: bytes kept");
+    }
+}
