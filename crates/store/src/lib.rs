@@ -106,13 +106,23 @@ impl Store {
     pub fn open(path: impl AsRef<Path>) -> Result<Store> {
         let path = path.as_ref();
         let conn = Connection::open(path).map_err(|e| open_error(path, e))?;
-        Store::init(conn, path.to_path_buf(), true)
+        match Store::init(conn, path.to_path_buf(), true) {
+            // As in `open_existing`: a store nobody can be writing is read as it is.
+            Err(e) if nothing_to_share(path) => Store::open_immutable(path).map_err(|_| e),
+            other => other,
+        }
     }
 
     /// Opens the store at `path` like [`Store::open`], but only if it is one already: a
     /// missing file is an [`StoreError::Open`] error (it is not created), and an empty file or
     /// an SQLite database without tables is refused with [`StoreError::Uninitialised`],
     /// without writing to it. An older schema is still brought up to [`SCHEMA_VERSION`].
+    ///
+    /// A store that this process cannot write, whose WAL index (`-shm`) does not exist and
+    /// whose WAL holds nothing, is read as an immutable file when the normal open fails: SQLite
+    /// would have to create the index next to it, which a read-only directory does not allow
+    /// (results shared in a directory others may only read). Such a store is read-only
+    /// ([`Store::is_read_only`]).
     pub fn open_existing(path: impl AsRef<Path>) -> Result<Store> {
         let path = path.as_ref();
         // The flags of `Connection::open` without SQLITE_OPEN_CREATE.
@@ -120,6 +130,19 @@ impl Store {
             | OpenFlags::SQLITE_OPEN_URI
             | OpenFlags::SQLITE_OPEN_NO_MUTEX;
         let conn = Connection::open_with_flags(path, flags).map_err(|e| open_error(path, e))?;
+        match Store::init(conn, path.to_path_buf(), false) {
+            Err(e) if nothing_to_share(path) => Store::open_immutable(path).map_err(|_| e),
+            other => other,
+        }
+    }
+
+    /// Opens `path` read-only as a file nobody changes (`immutable=1`: no locks, no WAL index).
+    fn open_immutable(path: &Path) -> Result<Store> {
+        let flags = OpenFlags::SQLITE_OPEN_READ_ONLY
+            | OpenFlags::SQLITE_OPEN_URI
+            | OpenFlags::SQLITE_OPEN_NO_MUTEX;
+        let uri = format!("file:{}?immutable=1", uri_path(path));
+        let conn = Connection::open_with_flags(uri, flags).map_err(|e| open_error(path, e))?;
         Store::init(conn, path.to_path_buf(), false)
     }
 
@@ -141,7 +164,10 @@ impl Store {
                     empty: found == migrations::Found::EmptyFile,
                 });
             }
-            enable_wal(conn)?;
+            // An immutable store keeps the journal mode it has; it cannot be written.
+            if !conn.is_readonly(MAIN_DB)? {
+                enable_wal(conn)?;
+            }
             conn.pragma_update(None, "synchronous", "NORMAL")?;
             conn.pragma_update(None, "journal_size_limit", JOURNAL_SIZE_LIMIT)?;
             // Must be set outside a transaction, so before migrating.
@@ -216,6 +242,34 @@ impl Store {
 /// Changing the journal mode needs an exclusive lock, and SQLite reports `SQLITE_BUSY` at
 /// once instead of calling the busy handler when another connection holds any lock — which
 /// happens when several processes open a new file together. So retry until [`BUSY_TIMEOUT`].
+/// Whether `path` is a store file this process cannot write, with no WAL index beside it and
+/// nothing in its WAL: then nobody is writing it, and it may be read as immutable.
+fn nothing_to_share(path: &Path) -> bool {
+    let beside = |suffix: &str| {
+        let mut p = path.as_os_str().to_owned();
+        p.push(suffix);
+        PathBuf::from(p)
+    };
+    let wal_empty = std::fs::metadata(beside("-wal")).map_or(true, |m| m.len() == 0);
+    // Opening for writing (no truncation, no creation) changes nothing in the file.
+    let writable = std::fs::OpenOptions::new().write(true).open(path).is_ok();
+    path.is_file() && !beside("-shm").exists() && wal_empty && !writable
+}
+
+/// `path` as the path of an SQLite URI: `%`, `?` and `#` escaped.
+fn uri_path(path: &Path) -> String {
+    let mut out = String::new();
+    for c in path.to_string_lossy().chars() {
+        match c {
+            '%' => out.push_str("%25"),
+            '?' => out.push_str("%3f"),
+            '#' => out.push_str("%23"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
 fn enable_wal(conn: &Connection) -> rusqlite::Result<()> {
     let mode: String = conn.pragma_query_value(None, "journal_mode", |row| row.get(0))?;
     if mode.eq_ignore_ascii_case("wal") || mode.eq_ignore_ascii_case("memory") {
@@ -389,6 +443,32 @@ mod tests {
         let store = Store::open_existing(&empty).unwrap();
         store.check_integrity().unwrap();
         drop(store);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// The immutable reading of a store that no one can be writing (a read-only file in a
+    /// read-only directory, which the tests, run by any user, cannot make): its data read,
+    /// every write refused, the file's bytes kept, whatever characters its path holds.
+    #[test]
+    fn an_immutable_store_reads_and_refuses_writes() {
+        let dir =
+            std::env::temp_dir().join(format!("granular-store-immutable-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("odd %23 name?#.db");
+        {
+            let mut store = Store::open(&path).unwrap();
+            store.add_sweep("fig6", "{}").unwrap();
+        }
+        let bytes = std::fs::read(&path).unwrap();
+        assert!(!nothing_to_share(&path), "writable by this process");
+        let mut store = Store::open_immutable(&path).unwrap();
+        assert!(store.is_read_only());
+        assert!(store.sweep("fig6").unwrap().is_some());
+        assert!(store.add_sweep("fig7", "{}").is_err());
+        drop(store);
+        assert_eq!(std::fs::read(&path).unwrap(), bytes);
+        let wal = dir.join("odd %23 name?#.db-wal");
+        assert!(std::fs::metadata(&wal).map_or(true, |m| m.len() == 0));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
