@@ -121,6 +121,9 @@ pub const PHI_MAX: f64 = 0.74;
 /// φ = 0.01, so the crossings per collision grow as φ^(−2/3) (57 at φ = 0.001,
 /// docs/performance.md); at φ = 1e-6 some 5 700, and a run would never end much below.
 pub const PHI_MIN: f64 = 1e-6;
+/// Most spheres of a scene: ~20 GB of engine state at ~200 bytes a sphere (docs/performance.md),
+/// and far below the range of the engine's `u32` sphere ids and calendar nodes (`3n + 2`).
+pub const MAX_N: usize = 100_000_000;
 
 impl Scene {
     /// A scene with the paper's defaults for everything but the collision parameters.
@@ -157,8 +160,8 @@ impl Scene {
                 expected,
             }
         }
-        if self.n < 2 {
-            return Err(bad("n", self.n as f64, "an integer ≥ 2"));
+        if !(2..=MAX_N).contains(&self.n) {
+            return Err(bad("n", self.n as f64, "an integer in [2, 10^8]"));
         }
         if !(self.phi >= PHI_MIN && self.phi < PHI_MAX) {
             return Err(bad("phi", self.phi, "a number in [1e-6, 0.74)"));
@@ -357,6 +360,9 @@ mod tests {
         let mut bad = s.clone();
         bad.n = 1;
         assert!(bad.validate().is_err());
+        let mut bad = s.clone();
+        bad.n = MAX_N + 1;
+        assert!(bad.validate().unwrap_err().to_string().starts_with("n: "));
         let mut bad = s;
         bad.mu = -1.0;
         assert!(bad.validate().unwrap_err().to_string().contains("mu"));

@@ -8,6 +8,7 @@
 //! lowest and highest. Reported per scene and N: collisions/s, events/s, events per collision
 //! by kind, and bytes per particle of the engine state and queue.
 
+use std::io::Write;
 use std::time::Instant;
 
 use anyhow::Result;
@@ -252,7 +253,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             if moving { "moving" } else { "fixed" },
             format!("{:.0}–{:.0}", lowest, highest)
         );
-        println!("{row}");
+        writeln!(std::io::stdout(), "{row}")?;
     }
     if let Some(peak) = peak {
         // The engine's own count (B/part) is what it holds while it runs; the process also

@@ -15,6 +15,8 @@
 //! only (replica `r` runs with `seed + r`); `observables` and `targets` at the top level or in
 //! `base`, never as grid lists.
 
+use std::collections::HashMap;
+
 use granular_engine::{Observable, ObservableSet, Scene};
 use serde_json::{Map, Value};
 
@@ -219,20 +221,23 @@ pub fn parse(text: &str) -> Result<RawGrid, String> {
             }
         };
         let mut axis: Vec<Entry> = Vec::with_capacity(list.len());
+        // The first index of each value, so that a long list is checked in linear time.
+        let mut seen: HashMap<ValueKey, usize> = HashMap::with_capacity(list.len());
         for (i, item) in list.iter().enumerate() {
             let e = Entry {
                 field: key.clone(),
                 value: item.clone(),
                 path: format!("{path}[{i}]"),
             };
-            if let Some(prev) = axis.iter().find(|p| same(&p.value, &e.value)) {
+            if let Some(&first) = seen.get(&ValueKey::of(item)) {
                 return Err(format!(
                     "{}: {} repeats {}; give each value once",
                     e.path,
                     e.shown(),
-                    prev.path
+                    axis[first].path
                 ));
             }
+            seen.insert(ValueKey::of(item), i);
             axis.push(e);
         }
         axes.push(axis);
@@ -265,11 +270,21 @@ pub fn parse(text: &str) -> Result<RawGrid, String> {
     })
 }
 
-/// Equal values, numbers compared as numbers (`1` and `1.0` are the same).
-fn same(a: &Value, b: &Value) -> bool {
-    match (a.as_f64(), b.as_f64()) {
-        (Some(x), Some(y)) => x == y,
-        _ => a == b,
+/// A grid value as a key under which equal values fall together: numbers as numbers (`1` and
+/// `1.0`, `0` and `-0.0` are the same), anything else by its JSON text.
+#[derive(PartialEq, Eq, Hash)]
+enum ValueKey {
+    Number(u64),
+    Text(String),
+}
+
+impl ValueKey {
+    fn of(v: &Value) -> ValueKey {
+        match v.as_f64() {
+            // `+ 0.0` takes −0 to +0; JSON has no NaN.
+            Some(x) => ValueKey::Number((x + 0.0).to_bits()),
+            None => ValueKey::Text(v.to_string()),
+        }
     }
 }
 

@@ -169,7 +169,7 @@ fn check_type(template: &Map<String, Value>, e: &Entry) -> Result<(), String> {
         return Ok(());
     };
     let expected = match (e.field.as_str(), template.get(&e.field)) {
-        ("n", _) => "an integer ≥ 2",
+        ("n", _) => "an integer in [2, 10^8]",
         ("mu", _) => "a number ≥ 0 or \"inf\"",
         (_, Some(Value::Number(n))) if n.is_u64() => "an integer",
         (_, Some(Value::Number(_))) => "a number",

@@ -1,6 +1,7 @@
 //! `sweep sim`: one scene from flags, no store, JSON on stdout.
 
 use std::collections::BTreeMap;
+use std::io::Write;
 use std::time::Instant;
 
 use anyhow::Result;
@@ -96,7 +97,8 @@ pub fn run(a: &SimArgs) -> Result<()> {
     let wall = start.elapsed().as_secs_f64();
     let mut out = report_json(&scene, &engine.report(), wall);
     out["series"] = Value::Array(series);
-    println!("{}", serde_json::to_string_pretty(&out)?);
+    // A closed pipe ends the command quietly (`main`), as for the other commands.
+    writeln!(std::io::stdout(), "{}", serde_json::to_string_pretty(&out)?)?;
     Ok(())
 }
 

@@ -84,6 +84,29 @@ mod store_files {
     }
 
     #[test]
+    fn a_store_with_an_altered_table_is_refused_and_left_untouched() {
+        let dir = Dir::new("store-columns");
+        dir.write("g.json", &grid("g", 100, 400, "0.1", 1));
+        dir.ok(&["plan", "g.json"]);
+        let raw = dir.raw();
+        raw.execute_batch("ALTER TABLE jobs DROP COLUMN wall_s; PRAGMA wal_checkpoint(TRUNCATE);")
+            .unwrap();
+        drop(raw);
+        let before = std::fs::read(dir.file("sweep.db")).unwrap();
+        for args in COMMANDS {
+            let run = dir.sweep(args);
+            assert_eq!(run.code, Some(2), "{run}");
+            assert_eq!(
+                run.stderr,
+                "error: sweep.db: damaged sweep store: table jobs lacks column wall_s REAL \
+                 (file left untouched)\n",
+                "{run}"
+            );
+        }
+        assert_eq!(std::fs::read(dir.file("sweep.db")).unwrap(), before);
+    }
+
+    #[test]
     fn commands_other_than_plan_need_an_existing_store() {
         let dir = Dir::new("store-missing");
         for args in &COMMANDS[1..] {
@@ -206,6 +229,26 @@ mod refused {
                 base.replace(r#""e": 0.9"#, r#""e": 0.9, "e": 0.5"#),
                 "base.e: given twice; give each field once",
             ),
+            // More spheres than the engine takes: refused here, not by a failed allocation
+            // in a worker that leaves the job running.
+            (
+                base.replace(r#""n": 100"#, r#""n": 1000000000000"#),
+                "base.n: expected an integer in [2, 10^8], got 1000000000000",
+            ),
+            // A long list is checked for repeats in one pass (it took minutes before).
+            (
+                base.replace(
+                    r#""mu": [0.1]"#,
+                    &format!(
+                        r#""mu": [{}, 7]"#,
+                        (0..200_000)
+                            .map(|i| format!("{}", i as f64 * 1e-3))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ),
+                "grid.mu[200000]: 7 repeats grid.mu[7000]; give each value once",
+            ),
         ];
         for (text, want) in cases {
             dir.write("g.json", &text);
@@ -257,5 +300,39 @@ mod refused {
         let rows: Vec<&str> = steady.stdout.lines().collect();
         assert_eq!(rows.len(), 2, "{steady}");
         assert!(rows[1].starts_with("0.1,"), "{steady}");
+    }
+}
+
+// Output to a reader that has gone away.
+mod closed_stdout {
+    use super::*;
+
+    /// A command whose reader closed the pipe (`sweep sim … | head -c 0`) ends quietly with
+    /// status 0, as the store commands do, rather than panicking.
+    #[test]
+    fn sim_and_bench_end_quietly_when_the_reader_goes_away() {
+        let dir = Dir::new("closed-stdout");
+        for args in [
+            &["sim", "--n", "100", "--collisions", "20", "--discard", "5"][..],
+            &[
+                "bench",
+                "--scene",
+                "dense",
+                "--n",
+                "1000",
+                "--warmup",
+                "1",
+                "--measure",
+                "1",
+                "--rounds",
+                "1",
+            ],
+        ] {
+            let mut child = dir.spawn(args);
+            drop(child.stdout.take());
+            let run = util::finish(child, args);
+            assert_eq!(run.code, Some(0), "{run}");
+            assert!(!run.stderr.contains("panicked"), "{run}");
+        }
     }
 }

@@ -464,7 +464,7 @@ mod failure {
         assert_eq!(dir.raw().execute(sql, []).unwrap(), 1);
         let run = dir.sweep(&["run", "--workers", "1", "--max-attempts", "2"]);
         assert_eq!(run.code, Some(1), "{run}");
-        let error = "stored scene is invalid: n: expected an integer ≥ 2, got 1";
+        let error = "stored scene is invalid: n: expected an integer in [2, 10^8], got 1";
         util::assert_text(
             &format!(
                 "warning: job 2: failed (attempt 1 of 2), will be retried: {error}
