@@ -137,6 +137,12 @@ fn render(out: &Path, draw: impl FnOnce(Root<'_>) -> Result<()>) -> Result<()> {
 pub fn run(a: &PlotArgs) -> Result<ExitCode> {
     check_output(&a.output)?;
     match (a.job, &a.by) {
+        // A job is named by its id: a filter would choose nothing, and ignoring it would
+        // draw what the user did not ask for.
+        (Some(_), None) if !a.filters.is_empty() || a.sweep.is_some() => Err(UsageError(
+            "plot: --job names one job; --where and --sweep choose the jobs of --by".into(),
+        )
+        .into()),
         (Some(job), None) => plot_curve(a, JobId(job)),
         (None, Some(by)) => plot_series(a, by),
         (Some(_), Some(_)) => Err(UsageError(
@@ -177,7 +183,10 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
         db: a.db.clone(),
     })?;
     if c.rows.is_empty() {
-        return Err(UsageError(format!("plot: no done job measured {}", a.what)).into());
+        let why = c
+            .empty
+            .unwrap_or_else(|| format!("no done job measured {}", a.what));
+        return Err(UsageError(format!("plot: nothing to draw: {why}")).into());
     }
     let finite: Vec<f64> = c
         .rows

@@ -114,6 +114,8 @@ pub(crate) struct Collected {
     /// The parameters that are the same for every row.
     pub fixed: Vec<(String, Param)>,
     pub rows: Vec<Row>,
+    /// Why there are no rows, when there are none: `none of the 2 done jobs measured …`.
+    pub empty: Option<String>,
 }
 
 fn order_all(a: &[Param], b: &[Param]) -> std::cmp::Ordering {
@@ -127,6 +129,9 @@ fn order_all(a: &[Param], b: &[Param]) -> std::cmp::Ordering {
 /// `sweep query`.
 pub fn run(args: &QueryArgs) -> Result<ExitCode> {
     let c = collect(args)?;
+    if let Some(why) = &c.empty {
+        eprintln!("note: {why}");
+    }
     let out = Output {
         stat: &args.stat,
         by: &c.by,
@@ -193,9 +198,9 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
         .filter_map(|(p, steady)| p.map(|p| Point { steady, ..p }))
         .filter(|p| filters.iter().all(|(k, v)| p.params.get(k) == Some(v)))
         .collect();
-    if points.is_empty() {
-        eprintln!(
-            "note: none of the {done_jobs} done jobs{} measured {}{}",
+    let empty = points.is_empty().then(|| {
+        format!(
+            "none of the {done_jobs} done jobs{} measured {}{}",
             args.sweep
                 .as_ref()
                 .map_or(String::new(), |s| format!(" of sweep \"{s}\"")),
@@ -205,8 +210,8 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
             } else {
                 " and matches --where"
             }
-        );
-    }
+        )
+    });
 
     let get = |p: &Point, k: &str| p.params.get(k).cloned().unwrap_or(Param::Auto);
     let others: Vec<String> = param_names()
@@ -264,6 +269,7 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
         keys,
         fixed,
         rows,
+        empty,
     })
 }
 

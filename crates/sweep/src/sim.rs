@@ -16,7 +16,16 @@ use crate::error::UsageError;
 /// Builds the scene of the flags; a bad value is a usage error naming the flag.
 pub fn scene_of(a: &SimArgs) -> Result<Scene, UsageError> {
     let observables = match &a.observables {
-        Some(list) => ObservableSet::parse_list(list).map_err(|e| UsageError(format!("--{e}")))?,
+        Some(list) => {
+            let set = ObservableSet::parse_list(list).map_err(|e| UsageError(format!("--{e}")))?;
+            // As a grid's empty list: no names is not the default set.
+            if set.is_empty() {
+                return Err(UsageError(format!(
+                    "invalid value '{list}' for --observables: expected observable names or all"
+                )));
+            }
+            set
+        }
         None => Vec::new(),
     };
     let mut targets = BTreeMap::new();

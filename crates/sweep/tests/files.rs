@@ -208,6 +208,39 @@ mod refused {
     }
 
     #[test]
+    fn flags_that_would_be_ignored_are_refused() {
+        let dir = Dir::new("ignored-flags");
+        for list in [",", ""] {
+            let run = dir.sweep(&["sim", "--observables", list]);
+            refused(&run);
+            assert_eq!(
+                run.stderr,
+                format!(
+                    "error: invalid value '{list}' for --observables: expected observable names or all\n"
+                ),
+                "{run}"
+            );
+        }
+        dir.write("g.json", &grid("g", 100, 40, "0.1", 1));
+        dir.ok(&["plan", "g.json"]);
+        for extra in [&["--where", "mu=0.1"][..], &["--sweep", "g"]] {
+            let mut args = vec!["plot", "vdf", "--job", "1", "-o", "v.svg"];
+            args.extend_from_slice(extra);
+            let run = dir.sweep(&args);
+            refused(&run);
+            assert!(run.stderr.contains("--job names one job"), "{run}");
+            assert!(!dir.file("v.svg").exists());
+        }
+        // Nothing to draw: one line that says why.
+        let run = dir.sweep(&["plot", "lambda", "--by", "mu", "-o", "l.svg"]);
+        refused(&run);
+        assert_eq!(
+            run.stderr, "error: plot: nothing to draw: none of the 0 done jobs measured lambda\n",
+            "{run}"
+        );
+    }
+
+    #[test]
     fn grids_the_engine_cannot_start_or_finish_are_refused_at_plan() {
         let dir = Dir::new("plan-limits");
         let base = grid("g", 100, 400, "0.1", 1);
