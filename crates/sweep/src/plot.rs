@@ -289,6 +289,7 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
                 None => series.push((r.key.clone(), vec![r])),
             }
         }
+        let mut unsteady = false;
         for (i, (key, rows)) in series.iter().enumerate() {
             let color = Palette99::pick(i).to_rgba();
             let label = if c.keys.is_empty() {
@@ -301,7 +302,8 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
                     .collect::<Vec<_>>()
                     .join(" ")
             };
-            let pts: Vec<(f64, f64, f64, bool)> = rows
+            // (x, mean, stderr, at μ = ∞, steady in every replica)
+            let pts: Vec<(f64, f64, f64, bool, bool)> = rows
                 .iter()
                 .filter_map(|r| {
                     axis.of(&r.x).map(|x| {
@@ -310,11 +312,13 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
                             r.mean,
                             r.stderr,
                             matches!(r.x, Param::Num(v) if v.is_infinite()),
+                            r.steady == r.replicas,
                         )
                     })
                 })
                 .filter(|p| p.1.is_finite())
                 .collect();
+            unsteady |= pts.iter().any(|p| !p.4);
             let line: Vec<(f64, f64)> = pts.iter().filter(|p| !p.3).map(|p| (p.0, p.1)).collect();
             chart
                 .draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))?
@@ -322,30 +326,48 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                 });
+            // Filled where the run was steady, hollow where it was not.
+            let style = |steady: bool| {
+                if steady {
+                    color.filled()
+                } else {
+                    color.stroke_width(2)
+                }
+            };
             chart.draw_series(
-                line.iter()
-                    .map(|&(x, y)| Circle::new((x, y), 4, color.filled())),
+                pts.iter()
+                    .filter(|p| !p.3)
+                    .map(|&(x, y, _, _, steady)| Circle::new((x, y), 4, style(steady))),
             )?;
-            chart.draw_series(pts.iter().filter(|p| p.3).map(|&(x, y, _, _)| {
+            chart.draw_series(pts.iter().filter(|p| p.3).map(|&(x, y, _, _, steady)| {
                 Rectangle::new(
                     [
                         (x - 0.012 * span, y - 0.012 * (y1 - y0)),
                         (x + 0.012 * span, y + 0.012 * (y1 - y0)),
                     ],
-                    color.filled(),
+                    style(steady),
                 )
             }))?;
-            chart.draw_series(pts.iter().filter(|p| p.2.is_finite()).map(|&(x, y, e, _)| {
-                ErrorBar::new_vertical(x, y - e, y, y + e, color.stroke_width(1), 8)
-            }))?;
+            chart.draw_series(
+                pts.iter()
+                    .filter(|p| p.2.is_finite())
+                    .map(|&(x, y, e, _, _)| {
+                        ErrorBar::new_vertical(x, y - e, y, y + e, color.stroke_width(1), 8)
+                    }),
+            )?;
         }
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()?;
+        let note = if unsteady {
+            "   hollow: not steady (sweep export gives why)"
+        } else {
+            ""
+        };
         root.draw(&Text::new(
-            format!("fixed: {}", fixed.join("  ")),
+            format!("fixed: {}{note}", fixed.join("  ")),
             (16, SIZE.1 as i32 - 18),
             ("sans-serif", 13),
         ))?;

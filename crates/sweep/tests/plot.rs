@@ -26,7 +26,17 @@ fn draws_series_and_curves() {
             "grid": {"mu": [0.1, 1, "inf"]}, "observables": ["T", "lambda", "vdf", "gr", "profile"]}"#,
     )
     .unwrap();
+    // Elastic smooth spheres under shear never reach a steady state (nothing dissipates the
+    // heat of the shear): a point that must be drawn hollow.
+    std::fs::write(
+        dir.join("q.json"),
+        r#"{"version": 1, "name": "q", "base": {"n": 80, "phi": 0.02, "e": 1, "beta0": -1,
+            "collisions": 300, "discard": 100},
+            "grid": {"mu": [1]}, "observables": ["T", "lambda"]}"#,
+    )
+    .unwrap();
     assert_eq!(sweep(&dir, &["plan", "g.json"]).0, 0);
+    assert_eq!(sweep(&dir, &["plan", "q.json"]).0, 0);
     let (code, err) = sweep(&dir, &["run", "--workers", "2"]);
     assert_eq!(code, 0, "{err}");
 
@@ -37,6 +47,34 @@ fn draws_series_and_curves() {
     for text in ["Λ against μ", "∞", "0.10", "1.0"] {
         assert!(svg.contains(text), "no {text} in the figure");
     }
+    // A point of a run that was not steady is hollow (a circle drawn with a stroke and no
+    // fill), a steady one filled, and the note says so; at μ = ∞ the marker is a square.
+    let out = Command::new(env!("CARGO_BIN_EXE_sweep"))
+        .args(["query", "lambda", "--by", "mu", "--format", "json"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let q: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let points: Vec<&serde_json::Value> = q["series"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|s| s["points"].as_array().unwrap())
+        .collect();
+    let unsteady = points
+        .iter()
+        .filter(|p| p["mu"].as_f64().is_some_and(f64::is_finite))
+        .filter(|p| p["steady_replicas"] != p["replicas"])
+        .count();
+    let hollow = svg
+        .lines()
+        .filter(|l| l.starts_with("<circle") && l.contains(r#"fill="none""#))
+        .filter(|l| l.contains(r#"stroke-width="2""#))
+        .count();
+    assert!(unsteady >= 1, "{points:?}");
+    assert_eq!(hollow, unsteady, "{points:?}");
+    let any_unsteady = points.iter().any(|p| p["steady_replicas"] != p["replicas"]);
+    assert_eq!(svg.contains("hollow: not steady"), any_unsteady);
     for curve in ["vdf", "gr", "profile"] {
         let file = format!("{curve}.svg");
         let (code, err) = sweep(&dir, &["plot", curve, "--job", "1", "-o", &file]);
