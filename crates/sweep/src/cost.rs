@@ -8,6 +8,7 @@
 
 use std::time::Instant;
 
+use granular_engine::params::MIN_PER_STAT_CELL;
 use granular_engine::{Engine, Scene};
 use granular_store::{JobRow, JobState};
 
@@ -59,7 +60,11 @@ pub fn calibrate(scene: &Scene) -> Option<Speed> {
     s.collisions = CALIBRATION_CPP;
     s.discard = 0.0;
     if s.validate().is_err() {
+        // What the job's N allows and the calibration's may not: its cells, and as many
+        // statistics cells as hold 8 spheres each (the cell-wise reference of Eq. 17).
         s.cell_size = None;
+        let most = (s.n as f64 / MIN_PER_STAT_CELL).cbrt().floor() as usize;
+        s.stat_cells = s.stat_cells.min(most.max(1));
     }
     let start = Instant::now();
     let mut engine = Engine::new(&s).ok()?;
@@ -156,5 +161,17 @@ mod tests {
         let speed = calibrate(&scene).expect("the scene runs");
         assert!(speed.collisions_per_s > 0.0);
         assert!(speed.source.contains("calibration"), "{}", speed.source);
+    }
+
+    /// The paper's Figs. 7–12: distributions about the means of 8³ cells, ~15 spheres each at
+    /// N = 8000, but 2 at the calibration's N = 1000, which the engine refuses.
+    #[test]
+    fn a_calibration_runs_a_scene_with_cell_referenced_distributions() {
+        let mut scene = Scene::new(8000, 0.01, 1.0, 0.0, 1.0);
+        scene.vdf_reference = granular_engine::params::VdfReference::Cells;
+        scene.stat_cells = 8;
+        scene.validate().unwrap();
+        let speed = calibrate(&scene).expect("the scene runs");
+        assert!(speed.collisions_per_s > 0.0);
     }
 }
