@@ -486,6 +486,15 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                 .x_label_area_size(40)
                 .y_label_area_size(64)
                 .build_cartesian_2d((x0 - xpad)..(x1 + xpad), (y0 - ypad)..(y1 + ypad))?;
+            // The quantity: one column names itself; the components of a distribution share
+            // the axis of the distribution's function.
+            let y_name = match a.what.as_str() {
+                "vdf" => "P(x)".to_string(),
+                "dev" => "D(x) = P(x)/φ(x) − 1".to_string(),
+                "tail" => "ln(−ln(P(x)/P(0)))".to_string(),
+                _ if cols.len() == 1 => cols[0].clone(),
+                _ => a.what.clone(),
+            };
             let y_fmt = move |v: &f64| {
                 if log_y {
                     crate::table::fmt_sig(10f64.powf(*v), 2)
@@ -496,7 +505,7 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
             chart
                 .configure_mesh()
                 .x_desc(curve.x_name.as_str())
-                .y_desc(if log_y { "P(x)" } else { cols[0].as_str() })
+                .y_desc(y_name.as_str())
                 .y_label_formatter(&y_fmt)
                 .draw()?;
             if log_y {
