@@ -4,6 +4,8 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+/// Seconds without a heartbeat after which `sweep run` takes a running job over (`--stale-after`).
+pub const DEFAULT_STALE_AFTER: f64 = 60.0;
 /// Simulate sheared dilute gases of inelastic, rough, frictional spheres and map their steady
 /// state over parameter grids.
 #[derive(Debug, Parser)]
@@ -80,7 +82,7 @@ pub struct RunArgs {
     #[arg(
         long,
         value_name = "SECONDS",
-        default_value_t = 60.0,
+        default_value_t = DEFAULT_STALE_AFTER,
         allow_negative_numbers = true
     )]
     pub stale_after: f64,

@@ -8,9 +8,9 @@ use std::process::ExitCode;
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use anyhow::Result;
-use granular_store::{JobRow, JobState, StateCounts};
+use granular_store::{CheckpointStatus, JobRow, JobState, StateCounts};
 
-use crate::args::StatusArgs;
+use crate::args::{StatusArgs, DEFAULT_STALE_AFTER};
 use crate::cost::{self, fmt_count, fmt_duration, Speed};
 use crate::db;
 use crate::plan::plural;
@@ -24,7 +24,24 @@ const FAILED_SHOWN: usize = 10;
 pub fn run(args: &StatusArgs) -> Result<ExitCode> {
     let store = db::open_existing(&args.db.db)?;
     let status = store.status()?;
-    let jobs = store.jobs(None)?;
+    let mut jobs = store.jobs(None)?;
+    let now = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64());
+    // A running job without a heartbeat for longer than `sweep run` waits before taking it
+    // over belongs to a process that is gone: what is left of it is what its checkpoint holds
+    // (none: it starts again), not the progress its worker last reported.
+    let mut gone = Vec::new();
+    for row in jobs.iter_mut().filter(|j| j.state == JobState::Running) {
+        if now - row.heartbeat.unwrap_or(now) > DEFAULT_STALE_AFTER {
+            let (kept, wall) = match store.checkpoint(row.id)? {
+                CheckpointStatus::Valid(c) => (c.collisions_per_particle, c.wall_s),
+                _ => (0.0, 0.0),
+            };
+            gone.push((row.id, row.progress));
+            (row.progress, row.wall_s) = (kept, wall);
+        }
+    }
     let mut out = String::new();
     if status.sweeps.is_empty() {
         out.push_str("no sweeps planned yet\n");
@@ -46,18 +63,27 @@ pub fn run(args: &StatusArgs) -> Result<ExitCode> {
         }
         out.push_str(&t.render());
     }
-    let now = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0.0, |d| d.as_secs_f64());
     for row in jobs.iter().filter(|j| j.state == JobState::Running) {
-        out.push_str(&format!(
-            "running: {}: {:.0}/{} collisions per particle, worker {}, heartbeat {} ago\n",
-            job_name(row),
-            row.progress,
-            parse_stored(&row.scene).map_or("?".into(), |s| format!("{:.0}", s.collisions)),
-            row.worker.as_deref().unwrap_or("?"),
-            fmt_duration(now - row.heartbeat.unwrap_or(now))
-        ));
+        let total = parse_stored(&row.scene).map_or("?".into(), |s| format!("{:.0}", s.collisions));
+        let heard = fmt_duration(now - row.heartbeat.unwrap_or(now));
+        let worker = row.worker.as_deref().unwrap_or("?");
+        match gone.iter().find(|(id, _)| *id == row.id) {
+            None => out.push_str(&format!(
+                "running: {}: {:.0}/{total} collisions per particle, worker {worker}, heartbeat {heard} ago\n",
+                job_name(row),
+                row.progress,
+            )),
+            Some(&(_, reported)) => out.push_str(&format!(
+                "running: {}: worker {worker} gone (last heartbeat {heard} ago, at {reported:.0}/{total}); \
+                 `sweep run` takes it over {}\n",
+                job_name(row),
+                if row.progress > 0.0 {
+                    format!("from its checkpoint at {:.0}", row.progress)
+                } else {
+                    "from the start (no checkpoint)".to_string()
+                },
+            )),
+        }
     }
     let failed: Vec<&JobRow> = jobs
         .iter()

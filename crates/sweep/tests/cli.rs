@@ -417,6 +417,39 @@ left: 3 jobs, 6.00e4 collisions (no speed measured yet: run `sweep run`)
         );
     }
 
+    /// A running job whose worker stopped sending heartbeats (a process killed) is reported
+    /// as gone, and the work left counts what `sweep run` will redo: all of it without a
+    /// checkpoint, not the progress the worker last reported.
+    #[test]
+    fn status_counts_the_work_of_a_job_whose_worker_is_gone() {
+        let dir = Dir::new("status-gone");
+        dir.write("a.json", &grid("a", 100, 400, "0.1", 1));
+        dir.ok(&["plan", "a.json"]);
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_secs_f64();
+        dir.raw()
+            .execute(
+                "UPDATE jobs SET state = 'running', worker = 'w', heartbeat = ?1, \
+                 started_at = ?1, progress = 300, wall_s = 2",
+                [now - 600.0],
+            )
+            .unwrap();
+        let run = dir.ok(&["status"]);
+        for part in [
+            "worker w gone (last heartbeat 10 min",
+            "at 300/400); `sweep run` takes it over from the start (no checkpoint)",
+        ] {
+            assert!(run.stdout.contains(part), "{part}\n{run}");
+        }
+        // 400 collisions per particle of 100 spheres: 2.00e4 collisions, none kept.
+        assert!(
+            run.stdout.contains("left: 1 job, 2.00e4 collisions"),
+            "{run}"
+        );
+    }
+
     #[test]
     fn export_lists_every_job_with_its_results() {
         let dir = Dir::new("export");
