@@ -51,6 +51,19 @@ impl Engine {
                 self.counters.samples += 1;
             }
         }
+        // The interval is the mean free time of the last synchronisation interval (`sync`). A
+        // gas that cools in between (the homogeneous cooling state of rough spheres loses
+        // most of its energy within that interval) makes its collisions ever rarer, and
+        // samples at a fixed interval would come to outnumber them without bound. So when an
+        // interval brought fewer than an eighth of the N/2 collisions expected, the interval
+        // follows the rate just seen, at most doubling at a time. A steady gas never comes
+        // near that (it brings N/2 ± √N), so its samples are those of a fixed interval.
+        let dc = self.counters.collisions - self.last_counters.collisions;
+        let half_n = self.scene.n as f64 / 2.0;
+        if (dc as f64) < half_n / 8.0 {
+            let seen = (self.now - self.last_sample_t) * half_n / (dc.max(1) as f64);
+            self.dt_sample = seen.clamp(self.dt_sample, 2.0 * self.dt_sample);
+        }
         self.last_sample_t = self.now;
         self.last_counters = self.counters.clone();
         self.next_sample = self.now + self.dt_sample;

@@ -39,3 +39,26 @@ fn homogeneous_cooling_follows_haffs_law() {
         );
     }
 }
+
+/// Rough spheres cool much faster: at e = 0.97, β0 = 0 the temperature falls by ~10^8 within
+/// 300 collisions per particle, so the mean free time grows by ~10^4 between two
+/// synchronisation points. The sampling interval follows it: at most a few samples per
+/// collision per particle, where an interval fixed between synchronisation points took
+/// 380 000 samples over 200 collisions per particle (and the run never ended at 1000).
+#[test]
+fn samples_keep_pace_with_a_rough_gas_that_cools() {
+    let mut s = scene(300, 0.01, 0.97, 0.0, f64::INFINITY, 0.0);
+    s.collisions = 300.0;
+    s.discard = 100.0;
+    let mut eng = Engine::new(&s).unwrap();
+    eng.run().unwrap();
+    let r = eng.report();
+    let t_end = r.stats.iter().find(|(n, _)| n == "T").unwrap().1.mean;
+    assert!(t_end < 1e-4, "the gas cooled to T = {t_end}");
+    let samples = eng.counters().samples;
+    let steady_cpp = s.collisions - s.discard;
+    assert!(
+        samples as f64 <= 8.0 * steady_cpp,
+        "{samples} samples over {steady_cpp} collisions per particle"
+    );
+}
