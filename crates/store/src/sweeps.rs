@@ -27,6 +27,10 @@ pub struct PlanOutcome {
     pub new: u64,
     /// Jobs that were already stored.
     pub existing: u64,
+    /// Jobs of the sweep's previous grid that the new one no longer holds.
+    pub dropped: u64,
+    /// Of those, the ones deleted: in no other sweep, and never started.
+    pub deleted: u64,
 }
 
 /// One row of `sweeps`.
@@ -90,6 +94,12 @@ impl Store {
 
     /// The whole of `sweep plan` in one transaction: [`Store::add_sweep`] then
     /// [`Store::add_jobs`]. On any error nothing is written, not even the grid.
+    ///
+    /// Planning a name again replaces its grid: the sweep then holds exactly the jobs given.
+    /// Jobs of its previous grid that are not among them leave it; those in no other sweep
+    /// that never started (pending, no attempt) are deleted, so that `sweep run` does not run
+    /// points the grid dropped. A dropped job with results or work in it stays in the store
+    /// (`sweep export` lists it), as does one another sweep holds.
     pub fn plan_sweep<I, H, S>(
         &mut self,
         name: &str,
@@ -105,12 +115,38 @@ impl Store {
             .conn
             .transaction_with_behavior(TransactionBehavior::Immediate)?;
         let sweep = upsert_sweep(&tx, name, grid_json)?;
+        let before: Vec<JobId> = tx
+            .prepare_cached(&format!(
+                "SELECT job_id FROM {SWEEP_JOBS} WHERE sweep_id = ?1"
+            ))?
+            .query_map([sweep], |r| r.get(0))?
+            .collect::<rusqlite::Result<_>>()?;
+        tx.prepare_cached(&format!("DELETE FROM {SWEEP_JOBS} WHERE sweep_id = ?1"))?
+            .execute([sweep])?;
         let AddedJobs { new, existing } = insert_jobs(&tx, sweep, jobs)?;
+        let mut dropped = 0;
+        for job in before {
+            let kept: Option<i64> = tx
+                .prepare_cached(&format!(
+                    "SELECT 1 FROM {SWEEP_JOBS} WHERE sweep_id = ?1 AND job_id = ?2"
+                ))?
+                .query_row((sweep, job), |r| r.get(0))
+                .optional()?;
+            dropped += u64::from(kept.is_none());
+        }
+        let deleted = tx
+            .prepare_cached(&format!(
+                "DELETE FROM {JOBS} WHERE state = 'pending' AND attempts = 0
+                 AND id NOT IN (SELECT job_id FROM {SWEEP_JOBS})"
+            ))?
+            .execute([])? as u64;
         tx.commit()?;
         Ok(PlanOutcome {
             sweep,
             new,
             existing,
+            dropped,
+            deleted,
         })
     }
 

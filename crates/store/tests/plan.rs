@@ -139,3 +139,59 @@ fn unknown_sweep_names_are_errors_in_queries() {
         Err(StoreError::UnknownSweep(_))
     ));
 }
+
+/// Planning a name again replaces its grid: the sweep holds exactly the new jobs. Dropped
+/// jobs that never started and belong to no other sweep are deleted (so that `sweep run`
+/// does not run them); one that was started, or that another sweep holds, stays.
+#[test]
+fn a_replan_holds_only_the_new_grid_and_deletes_untouched_dropped_jobs() {
+    let mut store = Store::open_in_memory().unwrap();
+    store
+        .plan_sweep("fig6", r#"{"grid":1}"#, (0..4).map(job))
+        .unwrap();
+    store
+        .plan_sweep("other", r#"{"grid":0}"#, [job(1)])
+        .unwrap();
+    // Job 2 starts (a claim takes the lowest id first: job 0, then 1, then 2).
+    let claimed: Vec<_> = (0..3)
+        .map(|_| common::claim(&mut store, "w").unwrap().job)
+        .collect();
+    store.release_job(claimed[0], "w").unwrap();
+    store.release_job(claimed[1], "w").unwrap();
+    let outcome = store
+        .plan_sweep("fig6", r#"{"grid":2}"#, [job(3), job(4)])
+        .unwrap();
+    assert_eq!((outcome.new, outcome.existing), (1, 1));
+    // Jobs 0, 1, 2 left the sweep; none of them was never started and in no other sweep.
+    assert_eq!((outcome.dropped, outcome.deleted), (3, 0));
+    let in_sweep: Vec<String> = store
+        .jobs(Some("fig6"))
+        .unwrap()
+        .into_iter()
+        .map(|j| j.hash)
+        .collect();
+    assert_eq!(in_sweep, ["hash-00003", "hash-00004"]);
+    assert_eq!(
+        store.jobs(None).unwrap().len(),
+        5,
+        "started or shared jobs stay"
+    );
+    // Planning the first grid again brings jobs 0–2 back (0, 1, 2 as they were) and drops 4,
+    // which never started and no other sweep holds: it is deleted.
+    let outcome = store
+        .plan_sweep("fig6", r#"{"grid":1}"#, (0..4).map(job))
+        .unwrap();
+    assert_eq!((outcome.new, outcome.existing), (0, 4));
+    assert_eq!((outcome.dropped, outcome.deleted), (1, 1));
+    let all: Vec<String> = store
+        .jobs(None)
+        .unwrap()
+        .into_iter()
+        .map(|j| j.hash)
+        .collect();
+    assert_eq!(
+        all,
+        ["hash-00000", "hash-00001", "hash-00002", "hash-00003"]
+    );
+    assert_eq!(store.sweep("fig6").unwrap().unwrap().grid, r#"{"grid":1}"#);
+}

@@ -264,6 +264,16 @@ pub fn store(text: &str, plan: &Plan, db: &Path) -> Result<()> {
         outcome.new,
         outcome.existing
     )?;
+    if outcome.dropped > 0 {
+        // Planning the name again replaced its grid (`Store::plan_sweep`).
+        writeln!(
+            std::io::stdout(),
+            "the sweep's previous grid had {} no longer in it: they left the sweep ({} never \
+             started and in no other sweep were deleted)",
+            plural(outcome.dropped, "job"),
+            outcome.deleted
+        )?;
+    }
     estimate(&store, plan)
 }
 
