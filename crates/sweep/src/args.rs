@@ -179,6 +179,10 @@ pub struct ExportArgs {
     /// Only the jobs of this sweep.
     #[arg(long, value_name = "NAME")]
     pub sweep: Option<String>,
+    /// With --format json: also every done job's curves (VDFs, D(x), tails, g(r),
+    /// correlations, profiles, cell PDFs, evolution) and its error-against-run-time series.
+    #[arg(long)]
+    pub curves: bool,
     #[command(flatten)]
     pub db: DbArgs,
 }

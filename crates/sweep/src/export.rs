@@ -6,7 +6,8 @@
 //! (space-separated), and per statistic `X` the columns `X`, `X_stderr` and `X_blocks` (the
 //! diagnostics `steady`, `drift_z`, `tc_fraction` only `X`); an empty cell is a missing
 //! value. JSON is a list of job objects with the scene as stored and `results` keyed by
-//! statistic. Curves (VDFs, g(r), …) are not exported here.
+//! statistic; with `--curves` each done job also has its `curves` (VDFs, g(r), … as stored)
+//! and its `series` (each statistic against run time).
 
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write;
@@ -19,12 +20,19 @@ use serde_json::{json, Map, Value};
 
 use crate::args::{ExportArgs, ExportFormat};
 use crate::db;
+use crate::error::UsageError;
 use crate::outcome::{self, DIAGNOSTICS, RUN_CURVE};
 use crate::scene::{param_names, params, parse_stored};
 use crate::table::{csv_line, csv_num, json_num};
 
 /// `sweep export`.
 pub fn run(args: &ExportArgs) -> Result<ExitCode> {
+    if args.curves && !matches!(args.format, ExportFormat::Json) {
+        return Err(UsageError(
+            "export: --curves needs --format json (a curve has no place in a CSV row)".into(),
+        )
+        .into());
+    }
     let store = db::open_existing(&args.db.db)?;
     let jobs = store
         .jobs(args.sweep.as_deref())
@@ -136,7 +144,7 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode> {
                             (s.name.clone(), v)
                         })
                         .collect();
-                    json!({
+                    let mut job = json!({
                         "id": j.id,
                         "hash": j.hash,
                         "sweeps": sweeps.get(&j.id).cloned().unwrap_or_default(),
@@ -148,15 +156,46 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode> {
                         "wall_s": j.wall_s,
                         "steady_reason": reasons.get(&j.id),
                         "results": res,
-                    })
+                    });
+                    if args.curves && j.state == JobState::Done {
+                        job["curves"] = curves_of(&store, j.id)?;
+                        job["series"] = series_of(&store, j.id)?;
+                    }
+                    Ok(job)
                 })
-                .collect();
+                .collect::<Result<_>>()?;
             out = serde_json::to_string_pretty(&list)?;
             out.push('\n');
         }
     }
     std::io::stdout().write_all(out.as_bytes())?;
     Ok(ExitCode::SUCCESS)
+}
+
+/// A done job's curves as stored (`x`, the columns `y` and their errors `err`), by name.
+fn curves_of(store: &granular_store::Store, job: JobId) -> Result<Value> {
+    let mut out = Map::new();
+    for c in store.curves(job)? {
+        if c.name != RUN_CURVE {
+            out.insert(c.name, serde_json::from_str(&c.payload)?);
+        }
+    }
+    Ok(Value::Object(out))
+}
+
+/// A done job's statistics against run time, by name: lists of `collisions_per_particle`,
+/// `wall_s`, `mean`, `stderr` (null for NaN).
+fn series_of(store: &granular_store::Store, job: JobId) -> Result<Value> {
+    let mut out: BTreeMap<String, Vec<Value>> = BTreeMap::new();
+    for p in store.series(job)? {
+        out.entry(p.name).or_default().push(json!({
+            "collisions_per_particle": p.collisions_per_particle,
+            "wall_s": p.wall_s,
+            "mean": json_num(p.mean),
+            "stderr": json_num(p.stderr),
+        }));
+    }
+    Ok(serde_json::to_value(out)?)
 }
 
 /// Statistic names in a stable order: observables, diagnostics, then any other.

@@ -82,6 +82,27 @@ fn draws_series_and_curves() {
         let svg = std::fs::read_to_string(dir.join(&file)).unwrap();
         assert!(svg.contains(&format!("{curve} of job 1")), "{curve}");
     }
+    // The numbers behind the curves: `export --format json --curves`.
+    let out = Command::new(env!("CARGO_BIN_EXE_sweep"))
+        .args(["export", "--format", "json", "--curves"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let jobs: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let first = &jobs[0];
+    for curve in ["vdf", "gr", "profile"] {
+        let c = &first["curves"][curve];
+        let x = c["x"]
+            .as_array()
+            .unwrap_or_else(|| panic!("no {curve}: {first}"));
+        assert!(!x.is_empty() && c["y"].is_object(), "{curve}");
+    }
+    assert!(
+        first["curves"].get("run").is_none(),
+        "the run record is no curve"
+    );
+    let lambda = first["series"]["lambda"].as_array().unwrap();
+    assert!(!lambda.is_empty() && lambda[0]["collisions_per_particle"].is_number());
     // PNG: the same figure rendered.
     let (code, err) = sweep(&dir, &["plot", "lambda", "--by", "mu", "-o", "lambda.png"]);
     assert_eq!(code, 0, "{err}");
