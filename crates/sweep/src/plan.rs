@@ -59,6 +59,7 @@ pub const MAX_JOBS: u64 = 1_000_000;
 /// Checks and expands a structurally checked grid.
 pub fn expand(raw: &RawGrid) -> Result<Plan, String> {
     let template = scene_template();
+    let raw = &integral(raw, &template);
     let given = |field: &str| {
         raw.base.iter().any(|e| e.field == field) || raw.axes.iter().any(|a| a[0].field == field)
     };
@@ -159,6 +160,22 @@ pub fn expand(raw: &RawGrid) -> Result<Plan, String> {
         replicas: raw.replicas,
         jobs,
     })
+}
+
+/// `raw` with every whole number written as a float (`200.0`, as numpy writes an integer
+/// column) turned into the integer, for the fields whose values are integers (`n`,
+/// `stat_cells`, …): the same scene, so the same job, as with `200`.
+fn integral(raw: &RawGrid, template: &Map<String, Value>) -> RawGrid {
+    let mut raw = raw.clone();
+    for e in raw.base.iter_mut().chain(raw.axes.iter_mut().flatten()) {
+        let integer_field = matches!(template.get(&e.field), Some(Value::Number(n)) if n.is_u64());
+        if let (true, Some(x)) = (integer_field, e.value.as_f64().filter(|_| e.value.is_f64())) {
+            if x.fract() == 0.0 && (0.0..=9_007_199_254_740_992.0).contains(&x) {
+                e.value = Value::from(x as u64);
+            }
+        }
+    }
+    raw
 }
 
 /// Checks the type of one value by building a scene with it.

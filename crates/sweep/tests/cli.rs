@@ -493,3 +493,23 @@ left: 3 jobs, 6.00e4 collisions (no speed measured yet: run `sweep run`)
         assert_eq!(list[0]["results"]["steady"]["stderr"], Value::Null);
     }
 }
+
+/// A whole number written as a float (`"n": 100.0`, as numpy writes an integer column) is the
+/// integer: the same scene and job as `100`; `100.5` is still refused.
+#[test]
+fn whole_floats_are_the_integers_of_integer_fields() {
+    let dir = Dir::new("whole-floats");
+    let text = grid("g", 100, 400, "0.1", 1);
+    dir.write("f.json", &text.replace(r#""n": 100"#, r#""n": 100.0"#));
+    dir.write("i.json", &text);
+    dir.ok(&["plan", "f.json"]);
+    let run = dir.ok(&["plan", "i.json"]);
+    assert!(
+        run.stdout.contains("(0 new, 1 already in the store)"),
+        "{run}"
+    );
+    dir.write("h.json", &text.replace(r#""n": 100"#, r#""n": 100.5"#));
+    let run = dir.sweep(&["plan", "h.json"]);
+    assert_eq!(run.code, Some(2), "{run}");
+    assert!(run.stderr.contains("base.n: expected an integer"), "{run}");
+}
