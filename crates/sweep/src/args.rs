@@ -289,6 +289,15 @@ pub struct SimArgs {
     /// Statistics cells per side (Fig. 2 PDFs and the Eq. 17 means).
     #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
     pub stat_cells: usize,
+    /// Bins of the y-profiles (Fig. 3).
+    #[arg(long, default_value_t = 15, allow_negative_numbers = true)]
+    pub profile_bins: usize,
+    /// Largest pair distance of g(r) and the velocity correlations, diameters (at most L/2).
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
+    pub gr_rmax: f64,
+    /// Shell width of g(r) and the velocity correlations, diameters.
+    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
+    pub gr_dr: f64,
 }
 
 /// Parses μ: a number or `inf`.

@@ -70,7 +70,10 @@ pub fn scene_of(a: &SimArgs) -> Result<Scene, UsageError> {
         targets,
         vdf_reference,
         stat_cells: a.stat_cells,
-        ..Scene::new(a.n, a.phi, a.e, a.beta0, a.mu)
+        profile_bins: a.profile_bins,
+        gr_rmax: a.gr_rmax,
+        gr_dr: a.gr_dr,
+        // No `..` default: a new scene field does not compile here until it has a flag.
     };
     scene.validate().map_err(UsageError::scene)?;
     Ok(scene)

@@ -152,3 +152,32 @@ fn bad_flags_name_the_flag_and_exit_2() {
         );
     }
 }
+
+/// Every scene field has a flag, and a flag left out is the engine's default: the scene
+/// `sim` runs, with only what the engine requires given, is the engine's default scene.
+#[test]
+fn every_scene_field_has_a_flag_whose_default_is_the_engines() {
+    let (code, out, err) = sim(&["--collisions", "20", "--discard", "5"]);
+    assert_eq!(code, 0, "{err}");
+    let ran: Value = serde_json::from_str::<Value>(&out).unwrap()["scene"].clone();
+    let mut engine = granular_engine::Scene::new(1000, 0.01, 0.9, 0.0, f64::INFINITY);
+    engine.collisions = 20.0;
+    engine.discard = 5.0;
+    let engine = serde_json::to_value(&engine).unwrap();
+    assert_eq!(ran, engine);
+    for (flag, field, value) in [
+        ("--profile-bins", "profile_bins", "7"),
+        ("--gr-rmax", "gr_rmax", "3"),
+        ("--gr-dr", "gr_dr", "0.1"),
+        ("--stat-cells", "stat_cells", "4"),
+    ] {
+        let (code, out, err) = sim(&["--collisions", "20", "--discard", "5", flag, value]);
+        assert_eq!(code, 0, "{flag}: {err}");
+        let scene: Value = serde_json::from_str::<Value>(&out).unwrap()["scene"].clone();
+        assert_eq!(
+            scene[field].to_string().trim_end_matches(".0"),
+            value,
+            "{flag}"
+        );
+    }
+}
