@@ -59,51 +59,44 @@ mod store_files {
         assert_eq!(std::fs::read(dir.file("sweep.db")).unwrap(), before);
     }
 
-    #[test]
-    fn a_store_of_a_newer_schema_is_refused_and_left_untouched() {
-        let dir = Dir::new("store-newer");
+    /// A planned store in a new directory, tampered with by `sql` (then checkpointed into the
+    /// file), every command refused on it with exit 2 and a stderr that `check` accepts, and
+    /// the file's bytes kept.
+    fn refused_after(name: &str, sql: &str, check: impl Fn(&str) -> bool) {
+        let dir = Dir::new(name);
         dir.write("g.json", &grid("g", 100, 400, "0.1", 1));
         dir.ok(&["plan", "g.json"]);
         let raw = dir.raw();
-        raw.pragma_update(None, "user_version", 99).unwrap();
-        raw.execute_batch("PRAGMA wal_checkpoint(TRUNCATE);")
+        raw.execute_batch(&format!("{sql}; PRAGMA wal_checkpoint(TRUNCATE);"))
             .unwrap();
         drop(raw);
         let before = std::fs::read(dir.file("sweep.db")).unwrap();
         for args in COMMANDS {
             let run = dir.sweep(args);
             assert_eq!(run.code, Some(2), "{run}");
-            assert!(
-                run.stderr
-                    .starts_with("error: sweep.db: store schema version 99 is newer than"),
-                "{run}"
-            );
+            assert!(check(&run.stderr), "{run}");
             assert_eq!(run.stderr.lines().count(), 1, "{run}");
         }
         assert_eq!(std::fs::read(dir.file("sweep.db")).unwrap(), before);
     }
 
     #[test]
+    fn a_store_of_a_newer_schema_is_refused_and_left_untouched() {
+        refused_after("store-newer", "PRAGMA user_version = 99", |err| {
+            err.starts_with("error: sweep.db: store schema version 99 is newer than")
+        });
+    }
+
+    #[test]
     fn a_store_with_an_altered_table_is_refused_and_left_untouched() {
-        let dir = Dir::new("store-columns");
-        dir.write("g.json", &grid("g", 100, 400, "0.1", 1));
-        dir.ok(&["plan", "g.json"]);
-        let raw = dir.raw();
-        raw.execute_batch("ALTER TABLE jobs DROP COLUMN wall_s; PRAGMA wal_checkpoint(TRUNCATE);")
-            .unwrap();
-        drop(raw);
-        let before = std::fs::read(dir.file("sweep.db")).unwrap();
-        for args in COMMANDS {
-            let run = dir.sweep(args);
-            assert_eq!(run.code, Some(2), "{run}");
-            assert_eq!(
-                run.stderr,
-                "error: sweep.db: damaged sweep store: table jobs lacks column wall_s REAL \
-                 (file left untouched)\n",
-                "{run}"
-            );
-        }
-        assert_eq!(std::fs::read(dir.file("sweep.db")).unwrap(), before);
+        refused_after(
+            "store-columns",
+            "ALTER TABLE jobs DROP COLUMN wall_s",
+            |err| {
+                err == "error: sweep.db: damaged sweep store: table jobs lacks column wall_s REAL \
+                        (file left untouched)\n"
+            },
+        );
     }
 
     #[test]
