@@ -12,6 +12,17 @@ use crate::particles::Kin;
 use crate::sim::Engine;
 use crate::vec3::{add, dot, norm2, scale, sub, V3};
 
+/// Component `k` of sphere `i` ([`Comp::index`] order): `C_x, C_y, C_z` from `c`, then
+/// `Ω_x, Ω_y, Ω_z` from `om`.
+#[inline]
+fn component(c: &[V3], om: &[V3], i: usize, k: usize) -> f64 {
+    if k < 3 {
+        c[i][k]
+    } else {
+        om[i][k - 3]
+    }
+}
+
 /// Most points kept in the evolution curve; past it every other point is dropped and the
 /// recording stride doubles.
 const EVOLUTION_MAX: usize = 4096;
@@ -134,7 +145,7 @@ impl Engine {
         } else {
             (c.clone(), om.clone())
         };
-        let comp = |i: usize, k: usize| if k < 3 { zc[i][k] } else { zo[i][k - 3] };
+        let comp = |i: usize, k: usize| component(&zc, &zo, i, k);
         for cp in Comp::ALL {
             let k = cp.index();
             let Some(mo) = lay.moments[k] else { continue };
@@ -171,7 +182,7 @@ impl Engine {
                 };
                 let (mut m1, mut m2) = (0.0, 0.0);
                 for i in 0..n {
-                    let x = if k < 3 { c[i][k] } else { om[i][k - 3] };
+                    let x = component(&c, &om, i, k);
                     m1 += x;
                     m2 += x * x;
                 }
@@ -309,14 +320,7 @@ impl Engine {
         let nb = lay.gr_bins;
         let rmax = nb as f64 * lay.gr_dr;
         let gr = lay.gr.expect("pair loop without g(r)");
-        let value = |i: usize, k: Comp| {
-            let k = k.index();
-            if k < 3 {
-                c[i][k]
-            } else {
-                om[i][k - 3]
-            }
-        };
+        let value = |i: usize, k: Comp| component(c, om, i, k.index());
         let visit = |i: usize, j: usize, s: &mut [f64]| {
             let mut dr = sub(pos[j], pos[i]);
             let mut dv = [0.0; 3];

@@ -237,11 +237,6 @@ impl Store {
     }
 }
 
-/// Switches the file to WAL mode unless it is already (or is in memory).
-///
-/// Changing the journal mode needs an exclusive lock, and SQLite reports `SQLITE_BUSY` at
-/// once instead of calling the busy handler when another connection holds any lock — which
-/// happens when several processes open a new file together. So retry until [`BUSY_TIMEOUT`].
 /// Whether `path` is a store file this process cannot write, with no WAL index beside it and
 /// nothing in its WAL: then nobody is writing it, and it may be read as immutable.
 fn nothing_to_share(path: &Path) -> bool {
@@ -270,6 +265,11 @@ fn uri_path(path: &Path) -> String {
     out
 }
 
+/// Switches the file to WAL mode unless it is already (or is in memory).
+///
+/// Changing the journal mode needs an exclusive lock, and SQLite reports `SQLITE_BUSY` at
+/// once instead of calling the busy handler when another connection holds any lock — which
+/// happens when several processes open a new file together. So retry until [`BUSY_TIMEOUT`].
 fn enable_wal(conn: &Connection) -> rusqlite::Result<()> {
     let mode: String = conn.pragma_query_value(None, "journal_mode", |row| row.get(0))?;
     if mode.eq_ignore_ascii_case("wal") || mode.eq_ignore_ascii_case("memory") {

@@ -124,16 +124,15 @@ impl Store {
         tx.prepare_cached(&format!("DELETE FROM {SWEEP_JOBS} WHERE sweep_id = ?1"))?
             .execute([sweep])?;
         let AddedJobs { new, existing } = insert_jobs(&tx, sweep, jobs)?;
+        let mut linked = tx.prepare_cached(&format!(
+            "SELECT count(*) FROM {SWEEP_JOBS} WHERE sweep_id = ?1 AND job_id = ?2"
+        ))?;
         let mut dropped = 0;
         for job in before {
-            let kept: Option<i64> = tx
-                .prepare_cached(&format!(
-                    "SELECT 1 FROM {SWEEP_JOBS} WHERE sweep_id = ?1 AND job_id = ?2"
-                ))?
-                .query_row((sweep, job), |r| r.get(0))
-                .optional()?;
-            dropped += u64::from(kept.is_none());
+            let n: i64 = linked.query_row((sweep, job), |r| r.get(0))?;
+            dropped += u64::from(n == 0);
         }
+        drop(linked);
         let deleted = tx
             .prepare_cached(&format!(
                 "DELETE FROM {JOBS} WHERE state = 'pending' AND attempts = 0

@@ -4,8 +4,10 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
-/// Seconds without a heartbeat after which `sweep run` takes a running job over (`--stale-after`).
+/// Seconds without a heartbeat after which `sweep run` takes a running job over
+/// (`--stale-after`).
 pub const DEFAULT_STALE_AFTER: f64 = 60.0;
+
 /// Simulate sheared dilute gases of inelastic, rough, frictional spheres and map their steady
 /// state over parameter grids.
 #[derive(Debug, Parser)]

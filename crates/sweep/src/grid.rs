@@ -15,6 +15,7 @@
 //! only (replica `r` runs with `seed + r`); `observables` and `targets` at the top level or in
 //! `base`, never as grid lists.
 
+use std::collections::hash_map::Entry as Seen;
 use std::collections::HashMap;
 
 use granular_engine::{Observable, ObservableSet, Scene};
@@ -229,15 +230,19 @@ pub fn parse(text: &str) -> Result<RawGrid, String> {
                 value: item.clone(),
                 path: format!("{path}[{i}]"),
             };
-            if let Some(&first) = seen.get(&ValueKey::of(item)) {
-                return Err(format!(
-                    "{}: {} repeats {}; give each value once",
-                    e.path,
-                    e.shown(),
-                    axis[first].path
-                ));
+            match seen.entry(ValueKey::of(item)) {
+                Seen::Occupied(first) => {
+                    return Err(format!(
+                        "{}: {} repeats {}; give each value once",
+                        e.path,
+                        e.shown(),
+                        axis[*first.get()].path
+                    ))
+                }
+                Seen::Vacant(slot) => {
+                    slot.insert(i);
+                }
             }
-            seen.insert(ValueKey::of(item), i);
             axis.push(e);
         }
         axes.push(axis);
