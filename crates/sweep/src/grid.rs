@@ -104,7 +104,7 @@ pub fn parse(text: &str) -> Result<RawGrid, String> {
     }
     let Value::Object(top) = value else {
         return Err(format!(
-            "expected a JSON object with \"version\", \"name\", \"base\" and \"grid\", got {}",
+            "expected a JSON object with \"name\", \"base\" and \"grid\", got {}",
             shown(&value)
         ));
     };
@@ -114,13 +114,11 @@ pub fn parse(text: &str) -> Result<RawGrid, String> {
             TOP_KEYS.join(", ")
         ));
     }
+    // A file without a version is of this one, the only format there has been: the
+    // specification's own example has none. A file of another version is refused, so that
+    // a later format is never read as this one.
     match top.get("version") {
-        None => {
-            return Err(format!(
-                "version: missing; this program reads grid files of version {VERSION} \
-                 (add \"version\": {VERSION})"
-            ))
-        }
+        None => {}
         Some(v) if v.as_u64() == Some(VERSION) => {}
         Some(v) => return Err(format!("version: expected {VERSION}, got {}", shown(v))),
     }
@@ -572,9 +570,14 @@ mod tests {
             .unwrap_err()
             .starts_with("expected a JSON object"));
         assert!(parse("{").unwrap_err().starts_with("not valid JSON"));
-        assert!(parse(r#"{"name": "x"}"#)
-            .unwrap_err()
-            .starts_with("version: missing"));
+        // Without a version a file is read as version 1 (the specification's example
+        // has none); with another version it is refused.
+        let spec = r#"{"name": "fig6", "base": {"phi": 0.01, "n": 8000, "collisions": 25000,
+            "discard": 8000, "observables": ["T", "theta", "lambda"]},
+            "grid": {"e": [0.5, 1.0], "beta0": [-0.5, 0, 0.5, 1], "mu": [0.01, 0.1, 1, 10, "inf"]},
+            "replicas": 1, "seed": 1}"#;
+        let versioned = spec.replacen('{', r#"{"version": 1, "#, 1);
+        assert_eq!(parse(spec).unwrap(), parse(&versioned).unwrap());
         assert_eq!(
             parse(r#"{"version": 2, "name": "x"}"#).unwrap_err(),
             "version: expected 1, got 2"
