@@ -1,4 +1,5 @@
-//! `sweep run`: the coordinator. It alone owns the store connection and the progress bars;
+//! `sweep run`: its settings and entry point, and how the run works. The coordinator
+//! (`coordinator.rs`, `handle.rs`) alone owns the store connection and the progress bars;
 //! worker threads run the engines and send it a [`Msg`](crate::worker::Msg) for everything (STYLE 30).
 //!
 //! Each worker slot has its own store worker name. The coordinator claims a job for an idle
