@@ -126,11 +126,41 @@ fn render(out: &Path, draw: impl FnOnce(Root<'_>) -> Result<()>) -> Result<()> {
     } else {
         svg.into_bytes()
     };
-    let tmp = out.with_extension("partial");
-    // Written beside the figure and renamed onto it; a failure names the figure.
-    std::fs::write(&tmp, bytes).with_context(|| format!("writing {}", out.display()))?;
-    std::fs::rename(&tmp, out).with_context(|| format!("writing {}", out.display()))?;
-    Ok(())
+    write_replacing(out, &bytes).with_context(|| format!("writing {}", out.display()))
+}
+
+/// Writes `bytes` to a new file beside `out` and renames it onto `out`, so that `out` is
+/// either as it was or whole. The temporary file's name is new (created only if no file has
+/// it: another file, or another plot writing beside it, is never touched) and it is removed
+/// if the write fails.
+fn write_replacing(out: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let dir = match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let name = out.file_name().unwrap_or_default().to_string_lossy();
+    let mut k = 0u32;
+    let (tmp, mut file) = loop {
+        let tmp = dir.join(format!(".{name}.{}.{k}.partial", std::process::id()));
+        match std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&tmp)
+        {
+            Ok(f) => break (tmp, f),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && k < 1000 => k += 1,
+            Err(e) => return Err(e),
+        }
+    };
+    let written = file
+        .write_all(bytes)
+        .and_then(|()| file.sync_all())
+        .and_then(|()| std::fs::rename(&tmp, out));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
 }
 
 /// `sweep plot`.

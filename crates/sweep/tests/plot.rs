@@ -129,4 +129,27 @@ fn draws_series_and_curves() {
         assert!(err.contains(needle), "{args:?}: {err}");
     }
     assert!(!dir.join("x.pdf").exists() && !dir.join("n.svg").exists());
+
+    // The figure is written to a new file beside it and renamed: a user's file of any name
+    // there is never touched, and a failed write leaves nothing behind.
+    std::fs::write(dir.join("lambda.partial"), "my notes").unwrap();
+    let (code, err) = sweep(&dir, &["plot", "lambda", "--by", "mu", "-o", "lambda.svg"]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("lambda.partial")).unwrap(),
+        "my notes"
+    );
+    std::fs::create_dir(dir.join("taken.svg")).unwrap();
+    let before: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    let (code, err) = sweep(&dir, &["plot", "lambda", "--by", "mu", "-o", "taken.svg"]);
+    assert_ne!(code, 0, "{err}");
+    assert!(err.contains("taken.svg"), "{err}");
+    let after: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(after.len(), before.len(), "{after:?}");
 }
