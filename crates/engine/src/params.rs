@@ -304,6 +304,12 @@ pub fn fmt_value(v: f64) -> String {
     }
 }
 
+/// Whether `text` names μ = ∞: `inf` or `infinity`, in any case (the one rule of grid files,
+/// flags and `--where`).
+pub fn is_infinity_word(text: &str) -> bool {
+    text.eq_ignore_ascii_case("inf") || text.eq_ignore_ascii_case("infinity")
+}
+
 /// Serde of `μ`: a number, or the string `"inf"` for the constant-β model.
 pub mod mu_serde {
     use serde::{de, Deserialize, Deserializer, Serializer};
@@ -331,7 +337,7 @@ pub mod mu_serde {
         }
         match NumOrStr::deserialize(d)? {
             NumOrStr::Num(x) => Ok(x),
-            NumOrStr::Str(s) if s == "inf" || s == "infinity" => Ok(f64::INFINITY),
+            NumOrStr::Str(s) if super::is_infinity_word(&s) => Ok(f64::INFINITY),
             NumOrStr::Str(s) => Err(de::Error::custom(format!(
                 "expected a number ≥ 0 or \"inf\", got \"{s}\""
             ))),
@@ -383,6 +389,29 @@ mod tests {
         s.vdf_reference = VdfReference::Profile;
         s.stat_cells = 8; // the cell PDFs alone are fine with few per cell
         s.validate().unwrap();
+    }
+
+    #[test]
+    fn mu_reads_inf_in_any_case_and_writes_inf() {
+        let scene = |mu: &str| {
+            let mut v = serde_json::to_value(Scene::new(10, 0.01, 0.9, 0.0, 1.0)).unwrap();
+            v["mu"] = serde_json::from_str(mu).unwrap();
+            serde_json::from_value::<Scene>(v)
+        };
+        for word in [
+            r#""inf""#,
+            r#""Inf""#,
+            r#""INF""#,
+            r#""infinity""#,
+            r#""Infinity""#,
+        ] {
+            let s = scene(word).unwrap();
+            assert_eq!(s.mu, f64::INFINITY, "{word}");
+            assert_eq!(serde_json::to_value(&s).unwrap()["mu"], "inf");
+        }
+        let err = scene(r#""infinite""#).unwrap_err().to_string();
+        assert!(err.contains(r#"got "infinite""#), "{err}");
+        assert_eq!(scene("0.5").unwrap().mu, 0.5);
     }
 
     #[test]

@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use granular_engine::params::is_infinity_word;
 
 /// Seconds without a heartbeat after which `sweep run` takes a running job over
 /// (`--stale-after`).
@@ -302,12 +303,14 @@ pub struct SimArgs {
     pub gr_dr: f64,
 }
 
-/// Parses μ: a number or `inf`.
+/// Parses μ: a number or `inf` ([`is_infinity_word`]); a number too large for a float is
+/// refused, not taken as ∞.
 fn parse_mu(s: &str) -> Result<f64, String> {
-    match s {
-        "inf" | "infinity" | "Inf" => Ok(f64::INFINITY),
-        _ => s
-            .parse::<f64>()
-            .map_err(|_| format!("expected a number ≥ 0 or inf, got {s}")),
+    if is_infinity_word(s) {
+        return Ok(f64::INFINITY);
+    }
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        _ => Err(format!("expected a number ≥ 0 or inf, got {s}")),
     }
 }

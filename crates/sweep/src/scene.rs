@@ -10,7 +10,7 @@
 use std::cmp::Ordering;
 use std::collections::BTreeMap;
 
-use granular_engine::params::fmt_value;
+use granular_engine::params::{fmt_value, is_infinity_word};
 use granular_engine::{Observable, Scene};
 use serde_json::Value;
 
@@ -85,11 +85,13 @@ impl Param {
     /// From the text of `--where KEY=VALUE`.
     pub fn parse(text: &str) -> Param {
         match text.trim() {
-            "inf" | "infinity" => Param::Num(f64::INFINITY),
+            t if is_infinity_word(t) => Param::Num(f64::INFINITY),
             "auto" | "null" => Param::Auto,
-            t => t
-                .parse()
-                .map_or_else(|_| Param::Text(t.to_string()), Param::Num),
+            // Only finite numbers: `1e999` is no spelling of ∞ (nor is `nan` a number).
+            t => match t.parse::<f64>() {
+                Ok(x) if x.is_finite() => Param::Num(x),
+                _ => Param::Text(t.to_string()),
+            },
         }
     }
 
@@ -243,7 +245,12 @@ mod tests {
 
     #[test]
     fn params_parse_show_and_sort() {
-        assert_eq!(Param::parse("inf"), Param::Num(f64::INFINITY));
+        // One spelling rule of ∞ everywhere: inf or infinity, in any case; never an
+        // overflowing number.
+        for word in ["inf", "Inf", "INFINITY", "infinity"] {
+            assert_eq!(Param::parse(word), Param::Num(f64::INFINITY), "{word}");
+        }
+        assert_eq!(Param::parse("1e999"), Param::Text("1e999".into()));
         assert_eq!(Param::parse(" 0.9"), Param::Num(0.9));
         assert_eq!(Param::parse("auto"), Param::Auto);
         assert_eq!(Param::parse("cells"), Param::Text("cells".into()));

@@ -139,6 +139,7 @@ fn bad_flags_name_the_flag_and_exit_2() {
         (vec!["--n", "1"], "--n"),
         (vec!["--mu", "-1"], "--mu"),
         (vec!["--mu", "abc"], "--mu"),
+        (vec!["--mu", "1e999"], "--mu"),
         (vec!["--observables", "foo"], "--observables"),
         (vec!["--target", "lambda"], "--target"),
     ] {
