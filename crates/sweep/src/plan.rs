@@ -85,7 +85,8 @@ pub fn expand(raw: &RawGrid) -> Result<Plan, String> {
     }
     let scene = to_scene(&reference)?;
     if let Err(err) = scene.validate() {
-        return Err(at_entry(&err, &firsts).unwrap_or_else(|| err.to_string()));
+        let msg = at_entry(&err, &firsts).unwrap_or_else(|| err.to_string());
+        return Err(with_lists_named(msg, &err, raw));
     }
     for e in raw.axes.iter().flat_map(|a| &a[1..]) {
         let mut obj = reference.clone();
@@ -236,6 +237,35 @@ fn at_entry(err: &SceneError, entries: &[&Entry]) -> Option<String> {
         e.path,
         e.shown()
     ))
+}
+
+/// `msg` of the first grid point's `err`, with the values of the lists that its range names
+/// (`discard` is checked against `collisions`: a base `discard` refused against the first of
+/// a list of `collisions` says which).
+fn with_lists_named(msg: String, err: &SceneError, raw: &RawGrid) -> String {
+    let SceneError::OutOfRange {
+        field, expected, ..
+    } = err
+    else {
+        return msg;
+    };
+    let named: Vec<String> = raw
+        .axes
+        .iter()
+        .map(|a| &a[0])
+        .filter(|e| e.field != *field)
+        .filter(|e| {
+            expected
+                .split(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .any(|w| w == e.field)
+        })
+        .map(|e| format!("{}={} of {}", e.field, e.shown(), e.path))
+        .collect();
+    if named.is_empty() {
+        msg
+    } else {
+        format!("{msg} (with {})", named.join(", "))
+    }
 }
 
 /// Reads, checks and expands a grid file; errors are usage errors naming the file.
