@@ -125,7 +125,8 @@ pub struct QueryArgs {
     /// The scene parameter on the horizontal axis, e.g. mu.
     #[arg(long, value_name = "PARAM")]
     pub by: String,
-    /// Only jobs whose parameter KEY equals VALUE (repeatable; e.g. --where e=0.9).
+    /// Only jobs whose parameter KEY equals VALUE (repeatable: a job must match every one;
+    /// e.g. --where e=0.9 --where mu=inf).
     #[arg(long = "where", value_name = "KEY=VALUE")]
     pub filters: Vec<String>,
     /// Only the jobs of this sweep.
@@ -151,7 +152,7 @@ pub struct PlotArgs {
     /// The job whose curve to draw (ids as in `sweep export`).
     #[arg(long, value_name = "ID", allow_negative_numbers = true)]
     pub job: Option<i64>,
-    /// Only jobs whose parameter KEY equals VALUE (repeatable).
+    /// Only jobs whose parameter KEY equals VALUE (repeatable: a job must match every one).
     #[arg(long = "where", value_name = "KEY=VALUE")]
     pub filters: Vec<String>,
     /// Only the jobs of this sweep.

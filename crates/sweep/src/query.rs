@@ -193,24 +193,34 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
         }
     }
     let done_jobs = by_job.len();
-    let points: Vec<Point> = by_job
+    let measured: Vec<Point> = by_job
         .into_values()
         .filter_map(|(p, steady)| p.map(|p| Point { steady, ..p }))
+        .collect();
+    let measured_jobs = measured.len();
+    let points: Vec<Point> = measured
+        .into_iter()
         .filter(|p| filters.iter().all(|(k, v)| p.params.get(k) == Some(v)))
         .collect();
+    let of_sweep = args
+        .sweep
+        .as_ref()
+        .map_or(String::new(), |s| format!(" of sweep \"{s}\""));
     let empty = points.is_empty().then(|| {
-        format!(
-            "none of the {done_jobs} done jobs{} measured {}{}",
-            args.sweep
-                .as_ref()
-                .map_or(String::new(), |s| format!(" of sweep \"{s}\"")),
-            args.stat,
-            if filters.is_empty() {
-                ""
-            } else {
-                " and matches --where"
-            }
-        )
+        if done_jobs == 0 {
+            format!("no job{of_sweep} is done yet (sweep status tells what is left; sweep run runs it)")
+        } else if measured_jobs == 0 {
+            format!(
+                "none of the {done_jobs} done jobs{of_sweep} measured {}",
+                args.stat
+            )
+        } else {
+            format!(
+                "none of the {measured_jobs} done jobs{of_sweep} that measured {} matches every --where ({})",
+                args.stat,
+                args.filters.join(", ")
+            )
+        }
     });
 
     let get = |p: &Point, k: &str| p.params.get(k).cloned().unwrap_or(Param::Auto);

@@ -391,6 +391,16 @@ mod query {
             "mu,T,stderr,replicas,collisions_per_particle,wall_s,steady\n"
         );
         assert_eq!(run.stderr, "note: none of the 12 done jobs measured T\n");
+        // Jobs that measured it, none of which matches every --where (they are all
+        // required): the note says so, not that nothing measured it.
+        let run = dir.ok(&["query", "lambda", "--by", "mu", "--where", "e=0.123"]);
+        assert!(
+            run.stderr.starts_with("note: none of the ")
+                && run
+                    .stderr
+                    .ends_with(" that measured lambda matches every --where (e=0.123)\n"),
+            "{run}"
+        );
     }
 }
 

@@ -228,7 +228,9 @@ mod refused {
         let run = dir.sweep(&["plot", "lambda", "--by", "mu", "-o", "l.svg"]);
         refused(&run);
         assert_eq!(
-            run.stderr, "error: plot: nothing to draw: none of the 0 done jobs measured lambda\n",
+            run.stderr,
+            "error: plot: nothing to draw: no job is done yet (sweep status tells what is left; \
+             sweep run runs it)\n",
             "{run}"
         );
     }
