@@ -8,7 +8,7 @@ use std::process::ExitCode;
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use anyhow::Result;
-use granular_store::{CheckpointStatus, JobRow, JobState, StateCounts};
+use granular_store::{CheckpointStatus, JobId, JobRow, JobState, StateCounts};
 
 use crate::args::{StatusArgs, DEFAULT_STALE_AFTER};
 use crate::cost::{self, fmt_count, fmt_duration, Speed};
@@ -103,7 +103,7 @@ pub fn run(args: &StatusArgs) -> Result<ExitCode> {
             failed.len() - FAILED_SHOWN
         ));
     }
-    out.push_str(&throughput(&jobs));
+    out.push_str(&throughput(&jobs, &gone));
     use std::io::Write;
     std::io::stdout().write_all(out.as_bytes())?;
     Ok(ExitCode::SUCCESS)
@@ -117,10 +117,13 @@ fn job_name(row: &JobRow) -> String {
     }
 }
 
-/// The throughput and ETA lines.
-fn throughput(jobs: &[JobRow]) -> String {
+/// The throughput and ETA lines; `gone`: the running jobs whose process is gone (they count
+/// as left, not as running).
+fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
     let mut left = 0.0;
     let mut left_jobs = 0u64;
+    // The collisions left of each job: no job is faster than its own.
+    let mut longest: f64 = 0.0;
     let (mut run_collisions, mut run_wall) = (0.0, 0.0);
     for row in jobs {
         let Ok(scene) = parse_stored(&row.scene) else {
@@ -128,7 +131,9 @@ fn throughput(jobs: &[JobRow]) -> String {
         };
         if matches!(row.state, JobState::Pending | JobState::Running) {
             left_jobs += 1;
-            left += (scene.collisions - row.progress).max(0.0) * scene.n as f64 / 2.0;
+            let job_left = (scene.collisions - row.progress).max(0.0) * scene.n as f64 / 2.0;
+            left += job_left;
+            longest = longest.max(job_left);
         }
         if row.state == JobState::Running {
             run_collisions += cost::collisions_done(row, &scene);
@@ -144,8 +149,8 @@ fn throughput(jobs: &[JobRow]) -> String {
     let running = jobs
         .iter()
         .filter(|j| j.state == JobState::Running)
-        .count()
-        .max(1);
+        .filter(|j| gone.iter().all(|(id, _)| *id != j.id))
+        .count();
     let mut out = String::new();
     if let Some(s) = &speed {
         out.push_str(&format!(
@@ -164,11 +169,27 @@ fn throughput(jobs: &[JobRow]) -> String {
         fmt_count(left)
     );
     match speed {
-        Some(s) => out.push_str(&format!(
+        // While jobs run, at the pace of as many at a time.
+        Some(s) if running > 0 => out.push_str(&format!(
             "{left_text}, about {} with {} at a time\n",
             fmt_duration(left / (s.collisions_per_s * running as f64)),
             plural(running as u64, "job")
         )),
+        // Nothing running: as `plan` says it, on every core of this machine.
+        Some(s) => {
+            let cores = std::thread::available_parallelism()
+                .map_or(1, |n| n.get())
+                .min(left_jobs as usize)
+                .max(1);
+            let cpu = left / s.collisions_per_s;
+            let wall = (cpu / cores as f64).max(longest / s.collisions_per_s);
+            out.push_str(&format!(
+                "{left_text}, about {} of CPU time ({} on {} with `sweep run --workers {cores}`)\n",
+                fmt_duration(cpu),
+                fmt_duration(wall),
+                plural(cores as u64, "core")
+            ));
+        }
         None => out.push_str(&format!(
             "{left_text} (no speed measured yet: run `sweep run`)\n"
         )),

@@ -427,6 +427,35 @@ left: 3 jobs, 6.00e4 collisions (no speed measured yet: run `sweep run`)
         );
     }
 
+    /// With nothing running (a run interrupted), the time left is given as `plan` gives it:
+    /// CPU time, and the time on every core of this machine, not one job at a time.
+    #[test]
+    fn status_with_nothing_running_gives_the_time_on_every_core() {
+        let dir = Dir::new("status-idle");
+        fabricated(&dir);
+        dir.write("a.json", &grid("a", 100, 400, "0.1, 1, \"inf\"", 1));
+        dir.ok(&["plan", "a.json"]);
+        let run = dir.ok(&["status"]);
+        let cores = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(3);
+        let line = run
+            .stdout
+            .lines()
+            .find(|l| l.starts_with("left: 3 jobs, 6.00e4 collisions, about "))
+            .unwrap_or_else(|| panic!("{run}"));
+        let on = if cores == 1 {
+            "1 core".to_string()
+        } else {
+            format!("{cores} cores")
+        };
+        assert!(
+            line.contains(" of CPU time (")
+                && line.ends_with(&format!(" on {on} with `sweep run --workers {cores}`)")),
+            "{line}"
+        );
+    }
+
     /// A running job whose worker stopped sending heartbeats (a process killed) is reported
     /// as gone, and the work left counts what `sweep run` will redo: all of it without a
     /// checkpoint, not the progress the worker last reported.
