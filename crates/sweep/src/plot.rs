@@ -266,7 +266,22 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
     } else {
         (0.0, 1.0)
     };
+    // The legend sits in a band kept free above the data, ~20 px a series of the ~430 px of
+    // the plotting area, so that it covers no point.
+    let mut keys: Vec<&Vec<Param>> = Vec::new();
+    for r in &c.rows {
+        if !keys.contains(&&r.key) {
+            keys.push(&r.key);
+        }
+    }
+    let band = ((keys.len() as f64 * 20.0 + 20.0) / 430.0).min(0.6);
+    let y1 = y0 + (y1 - y0) / (1.0 - band);
 
+    let unsteady_any = c
+        .rows
+        .iter()
+        .filter(|r| axis.of(&r.x).is_some() && r.mean.is_finite())
+        .any(|r| r.steady != r.replicas);
     let mut n_series = 0;
     render(&a.output, |root| {
         root.fill(&WHITE)?;
@@ -280,9 +295,15 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
             .map(|(k, v)| format!("{}={}", symbol(k), v.show()))
             .collect();
         let caption = format!("{} against {}", symbol(&a.what), symbol(by));
+        let note =
+            unsteady_any.then_some("hollow markers: runs not steady (sweep export gives why)");
+        let footer: Vec<String> = std::iter::once(format!("fixed: {}", fixed.join("  ")))
+            .chain(note.map(String::from))
+            .collect();
         let mut chart = ChartBuilder::on(&root)
             .caption(caption, ("sans-serif", 24))
             .margin(16)
+            .margin_bottom(16 + 18 * footer.len() as u32)
             .x_label_area_size(48)
             .y_label_area_size(70)
             .build_cartesian_2d(x_min..x_max, y0..y1)?;
@@ -299,12 +320,15 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
         let mut mesh = chart.configure_mesh();
         mesh.x_desc(symbol(by))
             .y_desc(symbol(&a.what))
+            .axis_desc_style(("sans-serif", 20))
+            .label_style(("sans-serif", 14))
             .x_label_formatter(&x_fmt)
             .light_line_style(WHITE.mix(0.0));
         mesh.draw()?;
         if has_inf {
-            // μ = ∞ (the constant-β model) sits apart, at the right.
-            let at = (inf_at - 0.05 * span, y0 + 0.05 * (y1 - y0));
+            // μ = ∞ (the constant-β model) sits apart, at the right; its label at the top of
+            // that column, in the band above the data.
+            let at = (inf_at - 0.05 * span, y1 - 0.02 * (y1 - y0));
             chart.draw_series(std::iter::once(Text::new(
                 format!("{} = ∞", symbol(by)),
                 at,
@@ -319,7 +343,6 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
                 None => series.push((r.key.clone(), vec![r])),
             }
         }
-        let mut unsteady = false;
         for (i, (key, rows)) in series.iter().enumerate() {
             let color = Palette99::pick(i).to_rgba();
             let label = if c.keys.is_empty() {
@@ -348,7 +371,6 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
                 })
                 .filter(|p| p.1.is_finite())
                 .collect();
-            unsteady |= pts.iter().any(|p| !p.4);
             let line: Vec<(f64, f64)> = pts.iter().filter(|p| !p.3).map(|p| (p.0, p.1)).collect();
             chart
                 .draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))?
@@ -388,19 +410,17 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
         }
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()?;
-        let note = if unsteady {
-            "   hollow: not steady (sweep export gives why)"
-        } else {
-            ""
-        };
-        root.draw(&Text::new(
-            format!("fixed: {}{note}", fixed.join("  ")),
-            (16, SIZE.1 as i32 - 18),
-            ("sans-serif", 13),
-        ))?;
+        for (k, line) in footer.iter().enumerate() {
+            root.draw(&Text::new(
+                line.as_str(),
+                (16, SIZE.1 as i32 - 18 * (footer.len() - k) as i32),
+                ("sans-serif", 13),
+            ))?;
+        }
         root.present()?;
         n_series = series.len();
         Ok(())

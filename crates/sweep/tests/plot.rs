@@ -74,7 +74,10 @@ fn draws_series_and_curves() {
     assert!(unsteady >= 1, "{points:?}");
     assert_eq!(hollow, unsteady, "{points:?}");
     let any_unsteady = points.iter().any(|p| p["steady_replicas"] != p["replicas"]);
-    assert_eq!(svg.contains("hollow: not steady"), any_unsteady);
+    assert_eq!(
+        svg.contains("hollow markers: runs not steady"),
+        any_unsteady
+    );
     for curve in ["vdf", "gr", "profile"] {
         let file = format!("{curve}.svg");
         let (code, err) = sweep(&dir, &["plot", curve, "--job", "1", "-o", &file]);
