@@ -18,6 +18,7 @@
 use std::collections::hash_map::Entry as Seen;
 use std::collections::HashMap;
 
+use granular_engine::params::is_infinity_word;
 use granular_engine::{Observable, ObservableSet, Scene};
 use serde_json::{Map, Value};
 
@@ -274,7 +275,8 @@ pub fn parse(text: &str) -> Result<RawGrid, String> {
 }
 
 /// A grid value as a key under which equal values fall together: numbers as numbers (`1` and
-/// `1.0`, `0` and `-0.0` are the same), anything else by its JSON text.
+/// `1.0`, `0` and `-0.0` are the same; a spelling of ∞ such as `"inf"` or `"Infinity"` is the
+/// number ∞), anything else by its JSON text.
 #[derive(PartialEq, Eq, Hash)]
 enum ValueKey {
     Number(u64),
@@ -283,7 +285,11 @@ enum ValueKey {
 
 impl ValueKey {
     fn of(v: &Value) -> ValueKey {
-        match v.as_f64() {
+        let number = match v {
+            Value::String(s) if is_infinity_word(s) => Some(f64::INFINITY),
+            _ => v.as_f64(),
+        };
+        match number {
             // `+ 0.0` takes −0 to +0; JSON has no NaN.
             Some(x) => ValueKey::Number((x + 0.0).to_bits()),
             None => ValueKey::Text(v.to_string()),

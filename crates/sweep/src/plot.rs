@@ -131,18 +131,30 @@ fn render(out: &Path, draw: impl FnOnce(Root<'_>) -> Result<()>) -> Result<()> {
 
 /// Writes `bytes` to a new file beside `out` and renames it onto `out`, so that `out` is
 /// either as it was or whole. The temporary file's name is new (created only if no file has
-/// it: another file, or another plot writing beside it, is never touched) and it is removed
-/// if the write fails.
+/// it: another file, or another plot writing beside it, is never touched), short whatever the
+/// length of `out`'s, and it is removed if the write fails. A symbolic link `out` has its
+/// target replaced, and an existing figure keeps its permissions.
 fn write_replacing(out: &Path, bytes: &[u8]) -> std::io::Result<()> {
     use std::io::Write;
-    let dir = match out.parent() {
+    // The file a chain of links ends at (which need not exist yet).
+    let mut target = out.to_path_buf();
+    for _ in 0..40 {
+        if !target.is_symlink() {
+            break;
+        }
+        let link = std::fs::read_link(&target)?;
+        target = match target.parent() {
+            Some(dir) if link.is_relative() => dir.join(link),
+            _ => link,
+        };
+    }
+    let dir = match target.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let name = out.file_name().unwrap_or_default().to_string_lossy();
     let mut k = 0u32;
     let (tmp, mut file) = loop {
-        let tmp = dir.join(format!(".{name}.{}.{k}.partial", std::process::id()));
+        let tmp = dir.join(format!("sweep-plot-{}-{k}.partial", std::process::id()));
         match std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
@@ -155,8 +167,12 @@ fn write_replacing(out: &Path, bytes: &[u8]) -> std::io::Result<()> {
     };
     let written = file
         .write_all(bytes)
+        .and_then(|()| match std::fs::metadata(&target) {
+            Ok(old) => file.set_permissions(old.permissions()),
+            Err(_) => Ok(()),
+        })
         .and_then(|()| file.sync_all())
-        .and_then(|()| std::fs::rename(&tmp, out));
+        .and_then(|()| std::fs::rename(&tmp, &target));
     if written.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
@@ -267,7 +283,8 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
         (0.0, 1.0)
     };
     // The legend sits in a band kept free above the data, ~20 px a series of the ~430 px of
-    // the plotting area, so that it covers no point.
+    // the plotting area, so that it covers no point (up to 11 series; with more the band is
+    // capped at 0.6 of the height and the legend's last entries may reach the data).
     let mut keys: Vec<&Vec<Param>> = Vec::new();
     for r in &c.rows {
         if !keys.contains(&&r.key) {

@@ -15,7 +15,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use granular_engine::Observable;
-use granular_store::JobId;
+use granular_store::{JobId, JobState, Store};
 use serde_json::{json, Map, Value};
 
 use crate::args::{QueryArgs, QueryFormat};
@@ -23,6 +23,7 @@ use crate::db;
 use crate::error::UsageError;
 use crate::grid::required_fields;
 use crate::outcome::DIAGNOSTICS;
+use crate::plan::plural;
 use crate::scene::{default_params, param_names, params, parse_stored, Param};
 use crate::table::{csv_line, csv_num, fmt_sig, json_num, Table};
 
@@ -149,6 +150,23 @@ pub fn run(args: &QueryArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Why a store (or a sweep of it) has no done job: none planned, some still to run, or all
+/// failed.
+fn nothing_done(store: &Store, sweep: Option<&str>, of_sweep: &str) -> String {
+    let jobs = store.jobs(sweep).unwrap_or_default();
+    let failed = jobs.iter().filter(|j| j.state == JobState::Failed).count();
+    if jobs.is_empty() {
+        format!("no job{of_sweep} is planned (sweep plan GRID.json plans one)")
+    } else if failed == jobs.len() {
+        format!(
+            "no job{of_sweep} is done: the {} failed (sweep status gives their errors)",
+            plural(failed as u64, "job")
+        )
+    } else {
+        format!("no job{of_sweep} is done yet (sweep status tells what is left; sweep run runs it)")
+    }
+}
+
 /// The rows of `STAT --by PARAM` over the done jobs (the `--format` of `args` is not used).
 pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
     let known = stats();
@@ -208,7 +226,7 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
         .map_or(String::new(), |s| format!(" of sweep \"{s}\""));
     let empty = points.is_empty().then(|| {
         if done_jobs == 0 {
-            format!("no job{of_sweep} is done yet (sweep status tells what is left; sweep run runs it)")
+            nothing_done(&store, args.sweep.as_deref(), &of_sweep)
         } else if measured_jobs == 0 {
             format!(
                 "none of the {done_jobs} done jobs{of_sweep} measured {}",

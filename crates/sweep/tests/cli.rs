@@ -391,6 +391,20 @@ mod query {
             "mu,T,stderr,replicas,collisions_per_particle,wall_s,steady\n"
         );
         assert_eq!(run.stderr, "note: none of the 12 done jobs measured T\n");
+        // A store whose jobs all failed: not "run them", which would run nothing.
+        let failed = Dir::new("query-failed");
+        failed.write("a.json", &grid("a", 100, 400, "0.1, 1, \"inf\"", 1));
+        failed.ok(&["plan", "a.json"]);
+        failed
+            .raw()
+            .execute("UPDATE jobs SET state = 'failed', last_error = 'test'", [])
+            .unwrap();
+        let run = failed.ok(&["query", "T", "--by", "mu"]);
+        assert_eq!(
+            run.stderr,
+            "note: no job is done: the 3 jobs failed (sweep status gives their errors)\n",
+            "{run}"
+        );
         // Jobs that measured it, none of which matches every --where (they are all
         // required): the note says so, not that nothing measured it.
         let run = dir.ok(&["query", "lambda", "--by", "mu", "--where", "e=0.123"]);

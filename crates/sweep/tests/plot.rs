@@ -155,4 +155,16 @@ fn draws_series_and_curves() {
         .map(|e| e.unwrap().file_name())
         .collect();
     assert_eq!(after.len(), before.len(), "{after:?}");
+    // A name near the file system's limit of 255 bytes, and a symbolic link, whose target
+    // is replaced (the link stays).
+    let long = format!("{}.svg", "x".repeat(250));
+    let (code, err) = sweep(&dir, &["plot", "lambda", "--by", "mu", "-o", &long]);
+    assert_eq!(code, 0, "{err}");
+    std::os::unix::fs::symlink("target.svg", dir.join("link.svg")).unwrap();
+    let (code, err) = sweep(&dir, &["plot", "lambda", "--by", "mu", "-o", "link.svg"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(dir.join("link.svg").is_symlink());
+    assert!(std::fs::read_to_string(dir.join("target.svg"))
+        .unwrap()
+        .starts_with("<svg"));
 }
