@@ -106,11 +106,7 @@ impl Store {
     pub fn open(path: impl AsRef<Path>) -> Result<Store> {
         let path = path.as_ref();
         let conn = Connection::open(path).map_err(|e| open_error(path, e))?;
-        match Store::init(conn, path.to_path_buf(), true) {
-            // As in `open_existing`: a store nobody can be writing is read as it is.
-            Err(e) if nothing_to_share(path) => Store::open_immutable(path).map_err(|_| e),
-            other => other,
-        }
+        Store::init_or_immutable(conn, path, true)
     }
 
     /// Opens the store at `path` like [`Store::open`], but only if it is one already: a
@@ -130,7 +126,14 @@ impl Store {
             | OpenFlags::SQLITE_OPEN_URI
             | OpenFlags::SQLITE_OPEN_NO_MUTEX;
         let conn = Connection::open_with_flags(path, flags).map_err(|e| open_error(path, e))?;
-        match Store::init(conn, path.to_path_buf(), false) {
+        Store::init_or_immutable(conn, path, false)
+    }
+
+    /// [`Store::init`] of `conn`; when that fails on a store nobody can be writing
+    /// ([`nothing_to_share`]), the store read as it is ([`Store::open_immutable`]), and the
+    /// first error if that fails too.
+    fn init_or_immutable(conn: Connection, path: &Path, create: bool) -> Result<Store> {
+        match Store::init(conn, path.to_path_buf(), create) {
             Err(e) if nothing_to_share(path) => Store::open_immutable(path).map_err(|_| e),
             other => other,
         }

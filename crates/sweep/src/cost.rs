@@ -93,6 +93,21 @@ pub fn size_note(largest_n: usize) -> Option<String> {
     })
 }
 
+/// The cores of this machine (1 when it does not say).
+pub fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Wall seconds of jobs taking `times` seconds each, one at a time per worker, on `cores`
+/// workers: at least each worker's share of the whole and the longest job. With the workers
+/// that get a job (`cores`, or fewer when there are fewer jobs; at least 1).
+pub fn wall_time(times: &[f64], cores: usize) -> (usize, f64) {
+    let workers = cores.min(times.len()).max(1);
+    let cpu: f64 = times.iter().sum();
+    let wall = times.iter().fold(cpu / workers as f64, |a, &t| a.max(t));
+    (workers, wall)
+}
+
 /// A count in three significant digits: `950`, `1.23e6`.
 pub fn fmt_count(x: f64) -> String {
     if x.is_finite() && x.abs() < 1e4 {

@@ -345,8 +345,7 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
     }
     let work: f64 = left.iter().map(|(_, w)| w).sum();
     let jobs = plural(left.len() as u64, "job");
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let parallel = cores.min(left.len());
+    let cores = cost::cores();
     // Speeds of one worker: that of the done jobs for every job (`None`), or one calibration
     // run per density, since the speed changes tenfold from φ = 0.001 to 0.3.
     let (speeds, note): (Vec<(Option<f64>, cost::Speed)>, _) =
@@ -400,8 +399,7 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
     };
     let times: Vec<f64> = left.iter().map(|(s, w)| w / speed_of(s)).collect();
     let cpu: f64 = times.iter().sum();
-    // On `parallel` workers the sweep takes at least its share of each and its longest job.
-    let wall = times.iter().fold(cpu / parallel as f64, |a, &t| a.max(t));
+    let (_, wall) = cost::wall_time(&times, cores);
     writeln!(
         std::io::stdout(),
         "left to run: {jobs}, {} collisions, about {} of CPU time ({} on {cores} cores) {speed}",

@@ -285,13 +285,15 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
     // The legend sits in a band kept free above the data, ~20 px a series of the ~430 px of
     // the plotting area, so that it covers no point (up to 11 series; with more the band is
     // capped at 0.6 of the height and the legend's last entries may reach the data).
-    let mut keys: Vec<&Vec<Param>> = Vec::new();
+    // One series per combination of the other varying parameters.
+    let mut series: Vec<(Vec<Param>, Vec<&query::Row>)> = Vec::new();
     for r in &c.rows {
-        if !keys.contains(&&r.key) {
-            keys.push(&r.key);
+        match series.iter_mut().find(|(k, _)| *k == r.key) {
+            Some((_, v)) => v.push(r),
+            None => series.push((r.key.clone(), vec![r])),
         }
     }
-    let band = ((keys.len() as f64 * 20.0 + 20.0) / 430.0).min(0.6);
+    let band = ((series.len() as f64 * 20.0 + 20.0) / 430.0).min(0.6);
     let y1 = y0 + (y1 - y0) / (1.0 - band);
 
     let unsteady_any = c
@@ -299,7 +301,6 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
         .iter()
         .filter(|r| axis.of(&r.x).is_some() && r.mean.is_finite())
         .any(|r| r.steady != r.replicas);
-    let mut n_series = 0;
     render(&a.output, |root| {
         root.fill(&WHITE)?;
         // The fields every grid sets, and the others where they differ from the default.
@@ -351,14 +352,6 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
                 at,
                 ("sans-serif", 16),
             )))?;
-        }
-        // One series per combination of the other varying parameters.
-        let mut series: Vec<(Vec<Param>, Vec<&query::Row>)> = Vec::new();
-        for r in &c.rows {
-            match series.iter_mut().find(|(k, _)| *k == r.key) {
-                Some((_, v)) => v.push(r),
-                None => series.push((r.key.clone(), vec![r])),
-            }
         }
         for (i, (key, rows)) in series.iter().enumerate() {
             let color = Palette99::pick(i).to_rgba();
@@ -439,13 +432,12 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
             ))?;
         }
         root.present()?;
-        n_series = series.len();
         Ok(())
     })?;
     eprintln!(
         "wrote {}: {} series, {} points",
         a.output.display(),
-        n_series,
+        series.len(),
         c.rows.len()
     );
     Ok(ExitCode::SUCCESS)

@@ -152,10 +152,10 @@ pub fn run(args: &QueryArgs) -> Result<ExitCode> {
 
 /// Why a store (or a sweep of it) has no done job: none planned, some still to run, or all
 /// failed.
-fn nothing_done(store: &Store, sweep: Option<&str>, of_sweep: &str) -> String {
-    let jobs = store.jobs(sweep).unwrap_or_default();
+fn nothing_done(store: &Store, sweep: Option<&str>, of_sweep: &str) -> Result<String> {
+    let jobs = store.jobs(sweep)?;
     let failed = jobs.iter().filter(|j| j.state == JobState::Failed).count();
-    if jobs.is_empty() {
+    Ok(if jobs.is_empty() {
         format!("no job{of_sweep} is planned (sweep plan GRID.json plans one)")
     } else if failed == jobs.len() {
         format!(
@@ -164,7 +164,7 @@ fn nothing_done(store: &Store, sweep: Option<&str>, of_sweep: &str) -> String {
         )
     } else {
         format!("no job{of_sweep} is done yet (sweep status tells what is left; sweep run runs it)")
-    }
+    })
 }
 
 /// The rows of `STAT --by PARAM` over the done jobs (the `--format` of `args` is not used).
@@ -224,22 +224,22 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
         .sweep
         .as_ref()
         .map_or(String::new(), |s| format!(" of sweep \"{s}\""));
-    let empty = points.is_empty().then(|| {
-        if done_jobs == 0 {
-            nothing_done(&store, args.sweep.as_deref(), &of_sweep)
-        } else if measured_jobs == 0 {
-            format!(
-                "none of the {done_jobs} done jobs{of_sweep} measured {}",
-                args.stat
-            )
-        } else {
-            format!(
-                "none of the {measured_jobs} done jobs{of_sweep} that measured {} matches every --where ({})",
-                args.stat,
-                args.filters.join(", ")
-            )
-        }
-    });
+    let empty = if !points.is_empty() {
+        None
+    } else if done_jobs == 0 {
+        Some(nothing_done(&store, args.sweep.as_deref(), &of_sweep)?)
+    } else if measured_jobs == 0 {
+        Some(format!(
+            "none of the {done_jobs} done jobs{of_sweep} measured {}",
+            args.stat
+        ))
+    } else {
+        Some(format!(
+            "none of the {measured_jobs} done jobs{of_sweep} that measured {} matches every --where ({})",
+            args.stat,
+            args.filters.join(", ")
+        ))
+    };
 
     let get = |p: &Point, k: &str| p.params.get(k).cloned().unwrap_or(Param::Auto);
     let others: Vec<String> = param_names()

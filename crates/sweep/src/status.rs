@@ -120,20 +120,15 @@ fn job_name(row: &JobRow) -> String {
 /// The throughput and ETA lines; `gone`: the running jobs whose process is gone (they count
 /// as left, not as running).
 fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
-    let mut left = 0.0;
-    let mut left_jobs = 0u64;
-    // The collisions left of each job: no job is faster than its own.
-    let mut longest: f64 = 0.0;
+    // The collisions left of each job.
+    let mut lefts: Vec<f64> = Vec::new();
     let (mut run_collisions, mut run_wall) = (0.0, 0.0);
     for row in jobs {
         let Ok(scene) = parse_stored(&row.scene) else {
             continue;
         };
         if matches!(row.state, JobState::Pending | JobState::Running) {
-            left_jobs += 1;
-            let job_left = (scene.collisions - row.progress).max(0.0) * scene.n as f64 / 2.0;
-            left += job_left;
-            longest = longest.max(job_left);
+            lefts.push((scene.collisions - row.progress).max(0.0) * scene.n as f64 / 2.0);
         }
         if row.state == JobState::Running {
             run_collisions += cost::collisions_done(row, &scene);
@@ -151,6 +146,8 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
         .filter(|j| j.state == JobState::Running)
         .filter(|j| gone.iter().all(|(id, _)| *id != j.id))
         .count();
+    let left: f64 = lefts.iter().sum();
+    let left_jobs = lefts.len() as u64;
     let mut out = String::new();
     if let Some(s) = &speed {
         out.push_str(&format!(
@@ -177,12 +174,9 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
         )),
         // Nothing running: as `plan` says it, on every core of this machine.
         Some(s) => {
-            let cores = std::thread::available_parallelism()
-                .map_or(1, |n| n.get())
-                .min(left_jobs as usize)
-                .max(1);
+            let times: Vec<f64> = lefts.iter().map(|c| c / s.collisions_per_s).collect();
+            let (cores, wall) = cost::wall_time(&times, cost::cores());
             let cpu = left / s.collisions_per_s;
-            let wall = (cpu / cores as f64).max(longest / s.collisions_per_s);
             out.push_str(&format!(
                 "{left_text}, about {} of CPU time ({} on {} with `sweep run --workers {cores}`)\n",
                 fmt_duration(cpu),
