@@ -4,14 +4,8 @@
 mod common;
 
 use common::{close, min_pair_distance, run, scene, stat};
+use granular_engine::observables::theory::temperature_ratio_eq15 as eq15;
 use granular_engine::{Engine, Status};
-
-/// Eq. 15: θ/(θ+T) = η₂ / (1 + η₂ (1 − 𝓘⁻¹)), η₂ = (1+β) / (2 (1 + 𝓘⁻¹)), for e = 1 and the
-/// constant-β model (Lun 1991 via Gayen & Alam 2006); the paper finds it accurate at e = 1.
-fn eq15(beta: f64, inertia: f64) -> f64 {
-    let eta2 = (1.0 + beta) / (2.0 * (1.0 + 1.0 / inertia));
-    eta2 / (1.0 + eta2 * (1.0 - 1.0 / inertia))
-}
 
 #[test]
 fn temperature_ratio_follows_eq15_at_e_1() {

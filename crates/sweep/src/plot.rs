@@ -265,10 +265,16 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
         hi + 0.05 * span
     };
     let x_min = lo - 0.05 * span;
+    let theory = theory_lines(&a.what, by, &c, (x_min, x_max), (lo, hi));
     let ys: Vec<(f64, f64)> = c
         .rows
         .iter()
         .map(|r| (r.mean - r.stderr.max(0.0), r.mean + r.stderr.max(0.0)))
+        .chain(
+            theory
+                .iter()
+                .flat_map(|(_, pts)| pts.iter().map(|p| (p.1, p.1))),
+        )
         .filter(|(l, h)| l.is_finite() && h.is_finite())
         .collect();
     let (y0, y1) = ys
@@ -293,7 +299,8 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
             None => series.push((r.key.clone(), vec![r])),
         }
     }
-    let band = ((series.len() as f64 * 20.0 + 20.0) / 430.0).min(0.6);
+    let entries = series.len() + theory.len();
+    let band = ((entries as f64 * 20.0 + 20.0) / 430.0).min(0.6);
     let y1 = y0 + (y1 - y0) / (1.0 - band);
 
     let unsteady_any = c
@@ -332,7 +339,9 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
             } else if log {
                 crate::table::fmt_sig(10f64.powf(*u), 2)
             } else {
-                crate::table::fmt_sig(*u, 3)
+                // A tick at zero comes out of the axis arithmetic as ~1e-16: drawn as 0.
+                let u = if u.abs() < 1e-9 * span { 0.0 } else { *u };
+                crate::table::fmt_sig(u, 3)
             }
         };
         let mut mesh = chart.configure_mesh();
@@ -352,6 +361,20 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
                 at,
                 ("sans-serif", 16),
             )))?;
+        }
+        for (label, pts) in &theory {
+            let style = BLACK.mix(0.7).stroke_width(1);
+            chart
+                .draw_series(DashedLineSeries::new(pts.clone(), 6, 4, style))?
+                .label(label.as_str())
+                .legend(move |(x, y)| {
+                    plotters::element::DashedPathElement::new(
+                        vec![(x, y), (x + 20, y)],
+                        6,
+                        4,
+                        style,
+                    )
+                });
         }
         for (i, (key, rows)) in series.iter().enumerate() {
             let color = Palette99::pick(i).to_rgba();
@@ -441,6 +464,49 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
         c.rows.len()
     );
     Ok(ExitCode::SUCCESS)
+}
+
+/// The lines of theory drawn with a statistic's series (dashed, in the legend): Eq. 15 with
+/// `ratio` against `beta0` (the constant-β model, over the β of the data within [−1, 1], at
+/// the grid's moment of inertia: none when it varies), and `Λ = 1/3` of uncorrelated
+/// directions with `lambda`. Each as (label, points) on the drawn axes: `x_range` the whole
+/// axis, `data` the finite x of the data (as drawn).
+fn theory_lines(
+    what: &str,
+    by: &str,
+    c: &query::Collected,
+    x_range: (f64, f64),
+    data: (f64, f64),
+) -> Vec<(String, Vec<(f64, f64)>)> {
+    use granular_engine::observables::theory;
+    let mut lines = Vec::new();
+    if what == "ratio" && by == "beta0" {
+        let inertia = c
+            .fixed
+            .iter()
+            .find(|(k, _)| k == "inertia")
+            .map(|(_, v)| v.clone())
+            .or_else(|| crate::scene::default_params().get("inertia").cloned())
+            .filter(|_| !c.keys.iter().any(|k| k == "inertia"));
+        let (b0, b1) = (data.0.max(-1.0), data.1.min(1.0));
+        if let (Some(Param::Num(inertia)), true) = (inertia, b0 < b1) {
+            let pts = (0..=100)
+                .map(|k| {
+                    let b = b0 + (b1 - b0) * f64::from(k) / 100.0;
+                    (b, theory::temperature_ratio_eq15(b, inertia))
+                })
+                .collect();
+            lines.push(("Eq. 15 (constant β, μ = ∞)".to_string(), pts));
+        }
+    }
+    if what == "lambda" {
+        let y = theory::LAMBDA_UNCORRELATED;
+        lines.push((
+            "Λ = 1/3 (uncorrelated)".to_string(),
+            vec![(x_range.0, y), (x_range.1, y)],
+        ));
+    }
+    lines
 }
 
 fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
@@ -615,4 +681,84 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
     })?;
     eprintln!("wrote {}: {} of job {}", a.output.display(), a.what, job.0);
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn collected(keys: &[&str], fixed: &[(&str, f64)]) -> query::Collected {
+        query::Collected {
+            by: "beta0".into(),
+            keys: keys.iter().map(|k| k.to_string()).collect(),
+            fixed: fixed
+                .iter()
+                .map(|(k, v)| (k.to_string(), Param::Num(*v)))
+                .collect(),
+            rows: Vec::new(),
+            empty: None,
+        }
+    }
+
+    #[test]
+    fn eq15_is_drawn_over_the_data_at_the_grid_inertia() {
+        // Without an inertia in the grid, the default solid sphere (𝓘 = 2/5).
+        let lines = theory_lines(
+            "ratio",
+            "beta0",
+            &collected(&["e"], &[]),
+            (-1.2, 1.2),
+            (-0.5, 1.0),
+        );
+        let [(label, pts)] = lines.as_slice() else {
+            panic!("{lines:?}")
+        };
+        assert!(label.contains("Eq. 15"));
+        // From the data's least β on, to β = 1 (equipartition: 1/2).
+        assert_eq!(pts.first().unwrap().0, -0.5);
+        let (b, r) = *pts.last().unwrap();
+        assert_eq!(b, 1.0);
+        assert!((r - 0.5).abs() < 1e-12);
+        // At a fixed 𝓘 of the grid, its own curve: β = 0 with 𝓘 = 0.1 is η₂ = 1/22 over
+        // 1 − 9/22, 1/13.
+        let lines = theory_lines(
+            "ratio",
+            "beta0",
+            &collected(&[], &[("inertia", 0.1)]),
+            (-1.1, 1.1),
+            (-1.0, 1.0),
+        );
+        let mid = lines[0].1[50];
+        assert_eq!(mid.0, 0.0);
+        assert!((mid.1 - 1.0 / 13.0).abs() < 1e-12, "{mid:?}");
+        // An inertia that varies across the series: no single curve.
+        assert!(theory_lines(
+            "ratio",
+            "beta0",
+            &collected(&["inertia"], &[]),
+            (0.0, 1.0),
+            (0.0, 1.0)
+        )
+        .is_empty());
+        // Nor against another parameter, nor for another statistic.
+        assert!(
+            theory_lines("ratio", "mu", &collected(&[], &[]), (0.0, 1.0), (0.0, 1.0)).is_empty()
+        );
+        assert!(
+            theory_lines("T", "beta0", &collected(&[], &[]), (0.0, 1.0), (0.0, 1.0)).is_empty()
+        );
+    }
+
+    #[test]
+    fn lambda_gets_the_uncorrelated_third_across_the_axis() {
+        let lines = theory_lines(
+            "lambda",
+            "mu",
+            &collected(&[], &[]),
+            (-2.1, 1.4),
+            (-2.0, 1.0),
+        );
+        assert_eq!(lines.len(), 1);
+        assert_eq!(lines[0].1, vec![(-2.1, 1.0 / 3.0), (1.4, 1.0 / 3.0)]);
+    }
 }

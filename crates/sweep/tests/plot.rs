@@ -44,7 +44,7 @@ fn draws_series_and_curves() {
     assert_eq!(code, 0, "{err}");
     let svg = std::fs::read_to_string(dir.join("lambda.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
-    for text in ["Λ against μ", "∞", "0.10", "1.0"] {
+    for text in ["Λ against μ", "∞", "0.10", "1.0", "Λ = 1/3 (uncorrelated)"] {
         assert!(svg.contains(text), "no {text} in the figure");
     }
     // A point of a run that was not steady is hollow (a circle drawn with a stroke and no

@@ -22,6 +22,7 @@
 
 mod estimate;
 pub mod layout;
+pub mod theory;
 pub mod vdf;
 
 pub use estimate::{curves, scalar, Curve, Curves};
