@@ -468,8 +468,9 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
 
 /// The lines of theory drawn with a statistic's series (dashed, in the legend): Eq. 15 with
 /// `ratio` against `beta0` (the constant-β model, over the β of the data within [−1, 1], at
-/// the grid's moment of inertia: none when it varies), and `Λ = 1/3` of uncorrelated
-/// directions with `lambda`. Each as (label, points) on the drawn axes: `x_range` the whole
+/// the grid's moment of inertia: none when it varies), `Λ = 1/3` of uncorrelated
+/// directions with `lambda`, and the Gaussian's `κ = 3`, `α = 2`, `δ = 1/2` with the
+/// kurtoses and the tail fits (Eqs. 19–21). Each as (label, points) on the drawn axes: `x_range` the whole
 /// axis, `data` the finite x of the data (as drawn).
 fn theory_lines(
     what: &str,
@@ -499,12 +500,16 @@ fn theory_lines(
             lines.push(("Eq. 15 (constant β, μ = ∞)".to_string(), pts));
         }
     }
-    if what == "lambda" {
-        let y = theory::LAMBDA_UNCORRELATED;
-        lines.push((
-            "Λ = 1/3 (uncorrelated)".to_string(),
-            vec![(x_range.0, y), (x_range.1, y)],
-        ));
+    let (alpha, delta) = theory::GAUSSIAN_TAIL;
+    let level = match what.split_once('.').map_or(what, |(head, _)| head) {
+        "lambda" => Some((theory::LAMBDA_UNCORRELATED, "Λ = 1/3 (uncorrelated)")),
+        "kurtosis" => Some((theory::GAUSSIAN_KURTOSIS, "κ = 3 (Gaussian)")),
+        "alpha" => Some((alpha, "α = 2 (Gaussian)")),
+        "delta" => Some((delta, "δ = 1/2 (Gaussian)")),
+        _ => None,
+    };
+    if let Some((y, label)) = level {
+        lines.push((label.to_string(), vec![(x_range.0, y), (x_range.1, y)]));
     }
     lines
 }
@@ -750,15 +755,17 @@ mod tests {
     }
 
     #[test]
-    fn lambda_gets_the_uncorrelated_third_across_the_axis() {
-        let lines = theory_lines(
-            "lambda",
-            "mu",
-            &collected(&[], &[]),
-            (-2.1, 1.4),
-            (-2.0, 1.0),
-        );
-        assert_eq!(lines.len(), 1);
-        assert_eq!(lines[0].1, vec![(-2.1, 1.0 / 3.0), (1.4, 1.0 / 3.0)]);
+    fn levels_of_the_uncorrelated_and_gaussian_gas_cross_the_axis() {
+        for (what, y) in [
+            ("lambda", 1.0 / 3.0),
+            ("kurtosis.Cx", 3.0),
+            ("kurtosis.Omz", 3.0),
+            ("alpha.Cy", 2.0),
+            ("delta.Omx", 0.5),
+        ] {
+            let lines = theory_lines(what, "mu", &collected(&[], &[]), (-2.1, 1.4), (-2.0, 1.0));
+            assert_eq!(lines.len(), 1, "{what}");
+            assert_eq!(lines[0].1, vec![(-2.1, y), (1.4, y)], "{what}");
+        }
     }
 }

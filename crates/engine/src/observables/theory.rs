@@ -12,6 +12,13 @@ pub fn temperature_ratio_eq15(beta: f64, inertia: f64) -> f64 {
 /// `Λ` of spins and velocities whose directions are uncorrelated (Eq. 16): `⟨cos²⟩ = 1/3`.
 pub const LAMBDA_UNCORRELATED: f64 = 1.0 / 3.0;
 
+/// The kurtosis `μ4/μ2²` of a Gaussian (Eqs. 19–20), the value of a Maxwellian gas.
+pub const GAUSSIAN_KURTOSIS: f64 = 3.0;
+
+/// The tail of a Gaussian in the form of Eq. 21, `P(x)/P(0) = exp(−δ x^α)` with `x = ζ/σ`:
+/// `α = 2`, `δ = 1/2`.
+pub const GAUSSIAN_TAIL: (f64, f64) = (2.0, 0.5);
+
 #[cfg(test)]
 mod tests {
     use super::*;
