@@ -8,7 +8,7 @@
 use rusqlite::{Connection, OptionalExtension, Row, TransactionBehavior};
 use serde::Serialize;
 
-use crate::checkpoints::{clear_progress, delete_checkpoint, load_checkpoint, set_progress};
+use crate::checkpoints::{clear_progress, load_checkpoint, set_progress};
 use crate::migrations::{JOBS, SWEEP_JOBS};
 use crate::sweeps::resolve_sweep;
 use crate::{
@@ -41,6 +41,12 @@ pub enum ClaimOrigin {
     Pending,
     /// It was put back by [`Store::release_job`]. Not a new attempt.
     Released,
+    /// It had failed for good, and this run allows more attempts than it has had: a new
+    /// attempt, from its checkpoint if it has one.
+    Failed {
+        /// Why it failed last.
+        last_error: String,
+    },
     /// It was running but its worker stopped heartbeating. A new attempt.
     Stale {
         /// The worker that held it.
@@ -88,10 +94,12 @@ impl Store {
     /// Claimable are: a `pending` job with `attempts < max_attempts`; a `pending` job put
     /// back by [`Store::release_job`], whatever its attempts, since resuming it is not a
     /// new attempt; a `running` job whose heartbeat is older than `now - stale_after_s`
-    /// (its worker died) with `attempts < max_attempts`. A stale `running` job that has no
-    /// attempt left is marked `failed` instead, with an error naming its worker. Pending
-    /// jobs without attempts left stay pending (a later run with a larger `max_attempts`
-    /// may take them).
+    /// (its worker died) with `attempts < max_attempts`; a `failed` job with `attempts <
+    /// max_attempts` (a run that allows more attempts than it had retries it). A stale
+    /// `running` job that has no attempt left is marked `failed` instead, with an error
+    /// naming its worker ([`Store::fail_abandoned`]). Pending and failed jobs without
+    /// attempts left stay as they are (a later run with a larger `max_attempts` may take
+    /// them). A failed job keeps its checkpoint, so such a retry resumes from it.
     ///
     /// The claimed job becomes `running` with this worker and `heartbeat = now`. Its latest
     /// checkpoint comes verified in [`Claim::checkpoint`]; unless it is `Valid`, the job
@@ -107,12 +115,7 @@ impl Store {
     ) -> Result<Option<Claim>> {
         check_nonempty("worker", worker)?;
         check_amount("now", now)?;
-        if stale_after_s.is_nan() || stale_after_s < 0.0 {
-            return Err(StoreError::Invalid {
-                what: "stale_after_s",
-                reason: format!("must be >= 0 (may be infinite), got {stale_after_s}"),
-            });
-        }
+        check_stale_after(stale_after_s)?;
         let cutoff = now - stale_after_s;
         let tx = self
             .conn
@@ -120,9 +123,11 @@ impl Store {
         fail_exhausted_stale(&tx, cutoff, max_attempts)?;
 
         let pick = format!(
-            "SELECT id, hash, scene, state, attempts, released, worker, heartbeat FROM {JOBS}
+            "SELECT id, hash, scene, state, attempts, released, worker, heartbeat, last_error
+             FROM {JOBS}
              WHERE (state = 'pending' AND (released = 1 OR attempts < ?1))
                 OR (state = 'running' AND heartbeat < ?2 AND attempts < ?1)
+                OR (state = 'failed' AND attempts < ?1)
              ORDER BY id LIMIT 1"
         );
         let picked = tx
@@ -137,10 +142,12 @@ impl Store {
                     r.get::<_, bool>(5)?,
                     r.get::<_, Option<String>>(6)?,
                     r.get::<_, Option<f64>>(7)?,
+                    r.get::<_, Option<String>>(8)?,
                 ))
             })
             .optional()?;
-        let Some((job, hash, scene, state, attempts, released, previous, heartbeat)) = picked
+        let Some((job, hash, scene, state, attempts, released, previous, heartbeat, error)) =
+            picked
         else {
             tx.commit()?; // keeps the stale jobs just marked failed
             return Ok(None);
@@ -149,6 +156,9 @@ impl Store {
             JobState::Running => ClaimOrigin::Stale {
                 previous_worker: previous.unwrap_or_default(),
                 last_heartbeat: heartbeat.unwrap_or(f64::NAN),
+            },
+            JobState::Failed => ClaimOrigin::Failed {
+                last_error: error.unwrap_or_default(),
             },
             _ if released => ClaimOrigin::Released,
             _ => ClaimOrigin::Pending,
@@ -159,7 +169,7 @@ impl Store {
         };
         let start = format!(
             "UPDATE {JOBS} SET state = 'running', worker = ?2, heartbeat = ?3, started_at = ?3,
-                 attempts = ?4, released = 0
+                 attempts = ?4, released = 0, finished_at = NULL
              WHERE id = ?1"
         );
         tx.prepare_cached(&start)?
@@ -211,8 +221,9 @@ impl Store {
 
     /// Records that the current attempt of `job` failed with `error`, if `worker` holds the
     /// job. Returns the new state — `Pending` (to be retried, from its checkpoint if any)
-    /// while `attempts < max_attempts`, else `Failed` (its checkpoint is deleted, its partial
-    /// statistics kept) — or `None` if `worker` does not hold the job (nothing written).
+    /// while `attempts < max_attempts`, else `Failed` (its checkpoint and partial statistics
+    /// kept, for a run that allows more attempts) — or `None` if `worker` does not hold the
+    /// job (nothing written).
     pub fn fail_job(
         &mut self,
         job: JobId,
@@ -229,7 +240,6 @@ impl Store {
         let state = if attempts < max_attempts {
             JobState::Pending
         } else {
-            delete_checkpoint(&tx, job)?;
             JobState::Failed
         };
         let finished_at = (state == JobState::Failed).then(unix_now);
@@ -241,6 +251,26 @@ impl Store {
             .execute((job, state, error, finished_at))?;
         tx.commit()?;
         Ok(Some(state))
+    }
+
+    /// Marks `failed` the `running` jobs whose worker stopped heartbeating before `now -
+    /// stale_after_s` and that have no attempt left under `max_attempts` (what
+    /// [`Store::claim_job`] does before it claims), and returns each with its error, so that
+    /// a run can say so. Their checkpoints are kept.
+    pub fn fail_abandoned(
+        &mut self,
+        now: f64,
+        stale_after_s: f64,
+        max_attempts: u32,
+    ) -> Result<Vec<(JobId, String)>> {
+        check_amount("now", now)?;
+        check_stale_after(stale_after_s)?;
+        let tx = self
+            .conn
+            .transaction_with_behavior(TransactionBehavior::Immediate)?;
+        let failed = fail_exhausted_stale(&tx, now - stale_after_s, max_attempts)?;
+        tx.commit()?;
+        Ok(failed)
     }
 
     /// Puts `job` back to `pending`, keeping its checkpoint, statistics and attempts, if
@@ -329,22 +359,36 @@ pub(crate) fn owns(conn: &Connection, job: JobId, worker: &str) -> Result<bool> 
     Ok(owned_attempts(conn, job, worker)?.is_some())
 }
 
+/// A heartbeat age past which a worker counts as dead: not negative (may be infinite).
+fn check_stale_after(stale_after_s: f64) -> Result<()> {
+    if stale_after_s.is_nan() || stale_after_s < 0.0 {
+        return Err(StoreError::Invalid {
+            what: "stale_after_s",
+            reason: format!("must be >= 0 (may be infinite), got {stale_after_s}"),
+        });
+    }
+    Ok(())
+}
+
 /// Marks `failed` the running jobs whose worker stopped heartbeating before `cutoff` and
-/// that have no attempt left, and deletes their checkpoints.
-fn fail_exhausted_stale(conn: &Connection, cutoff: f64, max_attempts: u32) -> Result<()> {
+/// that have no attempt left (their checkpoints kept); returns each with its error.
+fn fail_exhausted_stale(
+    conn: &Connection,
+    cutoff: f64,
+    max_attempts: u32,
+) -> Result<Vec<(JobId, String)>> {
     let sql = format!(
         "UPDATE {JOBS} SET state = 'failed', finished_at = ?3,
              last_error = printf('worker %s stopped sending heartbeats (last at unix time %.0f) \
                                   during attempt %d of %d', worker, heartbeat, attempts, ?1)
          WHERE state = 'running' AND heartbeat < ?2 AND attempts >= ?1
-         RETURNING id"
+         RETURNING id, last_error"
     );
     let mut stmt = conn.prepare_cached(&sql)?;
     let failed = stmt
-        .query_map((max_attempts, cutoff, unix_now()), |r| r.get::<_, JobId>(0))?
+        .query_map((max_attempts, cutoff, unix_now()), |r| {
+            Ok((r.get(0)?, r.get(1)?))
+        })?
         .collect::<rusqlite::Result<Vec<_>>>()?;
-    for job in failed {
-        delete_checkpoint(conn, job)?;
-    }
-    Ok(())
+    Ok(failed)
 }

@@ -122,7 +122,33 @@ fn a_stale_job_without_attempts_left_is_failed_not_claimed() {
         "{error}"
     );
     assert!(dead.finished_at.is_some());
-    assert_eq!(store.checkpoint(ids[0]).unwrap(), CheckpointStatus::Absent);
+    // A kill from outside looks the same as a job that kills its process: the failed job
+    // keeps its checkpoint, and a run that allows another attempt resumes it.
+    assert!(store.claim_job("b", 2001.0, 60.0, 1).unwrap().is_none());
+    let again = store.claim_job("c", 2002.0, 60.0, 2).unwrap().unwrap();
+    assert_eq!((again.job, again.attempts), (ids[0], 2));
+    assert!(matches!(again.origin, ClaimOrigin::Failed { ref last_error } if *last_error == error));
+    assert!(matches!(&again.checkpoint, CheckpointStatus::Valid(k) if k.blob == b"state"));
+    let row = store.job(ids[0]).unwrap().unwrap();
+    assert_eq!((row.state, row.finished_at), (JobState::Running, None));
+}
+
+#[test]
+fn fail_abandoned_names_the_jobs_it_fails() {
+    let (mut store, _, ids) = planned(2);
+    store.claim_job("a", 1000.0, 60.0, 1).unwrap().unwrap();
+    store.claim_job("b", 1050.0, 60.0, 1).unwrap().unwrap();
+    // At 1100 only a's heartbeat (1000) is older than 60 s.
+    let failed = store.fail_abandoned(1100.0, 60.0, 1).unwrap();
+    assert_eq!(failed.len(), 1, "{failed:?}");
+    assert_eq!(failed[0].0, ids[0]);
+    assert!(failed[0].1.contains("worker a"), "{}", failed[0].1);
+    assert_eq!(store.job(ids[0]).unwrap().unwrap().state, JobState::Failed);
+    assert_eq!(store.job(ids[1]).unwrap().unwrap().state, JobState::Running);
+    // With attempts left, a dead worker's job is not failed but left to be taken over.
+    assert!(store.fail_abandoned(1200.0, 60.0, 2).unwrap().is_empty());
+    assert_eq!(store.job(ids[1]).unwrap().unwrap().state, JobState::Running);
+    assert!(store.fail_abandoned(1200.0, f64::NAN, 2).is_err());
 }
 
 #[test]
@@ -153,10 +179,14 @@ fn fail_job_retries_then_marks_failed() {
         assert_eq!(row.last_error, Some(error));
     }
     assert!(store.claim_job("w", 1000.0, 60.0, 3).unwrap().is_none());
-    assert_eq!(store.checkpoint(job).unwrap(), CheckpointStatus::Absent);
     let status = store.status().unwrap();
     assert_eq!(status.counts.failed, 1);
     assert_eq!(status.sweeps[0].counts.failed, 1);
+    // The failed job keeps its checkpoint: a run that allows a fourth attempt resumes it.
+    let c = store.claim_job("w", 1001.0, 60.0, 4).unwrap().unwrap();
+    assert_eq!((c.job, c.attempts), (job, 4));
+    assert!(matches!(&c.checkpoint, CheckpointStatus::Valid(k) if k.blob == b"after one"));
+    assert_eq!(store.status().unwrap().counts.failed, 0);
 }
 
 #[test]

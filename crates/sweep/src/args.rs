@@ -89,7 +89,8 @@ pub struct RunArgs {
         allow_negative_numbers = true
     )]
     pub stale_after: f64,
-    /// Attempts (starts, including takeovers after a crash) before a job is failed for good.
+    /// Attempts (starts, including takeovers after a crash) before a job is failed; a failed
+    /// job with fewer attempts is retried, from its checkpoint.
     #[arg(
         long,
         value_name = "N",

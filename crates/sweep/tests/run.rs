@@ -241,20 +241,18 @@ mod crash {
     }
 
     /// A dead process's job with no attempt left is failed for good when it is taken over,
-    /// at the claim, and the run that took it over says so with exit status 1.
+    /// at the claim, and the run that took it over says so with exit status 1. A kill from
+    /// outside looks the same, so the job keeps its checkpoint, and a run that allows more
+    /// attempts resumes it from there.
     #[test]
-    fn a_job_failed_at_its_takeover_fails_the_run() {
+    fn a_job_failed_at_its_takeover_fails_the_run_and_more_attempts_resume_it() {
         let dir = Dir::new("crash-exhausted");
         dir.write("g.json", &grid("exhausted", 200, 100_000, "0.1", 1));
         dir.ok(&["plan", "g.json"]);
-        let args = ["run", "--workers", "1"];
+        let args = ["run", "--workers", "1", "--checkpoint-every", "0"];
         let mut child = dir.spawn(&args);
         let store = dir.store();
-        util::wait_for("the job to start", PATIENCE, || {
-            util::jobs(&store)
-                .iter()
-                .any(|j| j.state == JobState::Running)
-        });
+        wait_for_checkpoint(&store);
         child.kill().unwrap(); // SIGKILL
         util::finish(child, &args);
         std::thread::sleep(std::time::Duration::from_secs(6));
@@ -264,7 +262,39 @@ mod crash {
             second.stderr.contains("1 job failed after 1 attempt"),
             "{second}"
         );
+        assert!(
+            second.stderr.contains("job 1: failed for good")
+                && second
+                    .stderr
+                    .contains("`sweep run --max-attempts 2` resumes it"),
+            "{second}"
+        );
+        assert!(second.stdout.contains("0 done, 1 failed"), "{second}");
         assert_eq!(util::jobs(&store)[0].state, JobState::Failed);
+        assert!(matches!(
+            store.checkpoint(util::jobs(&store)[0].id).unwrap(),
+            CheckpointStatus::Valid(_)
+        ));
+        // A run that allows a second attempt takes it up from its checkpoint.
+        let args = ["run", "--workers", "1", "--max-attempts", "2"];
+        let mut child = dir.spawn(&args);
+        util::wait_for("the failed job to run again", PATIENCE, || {
+            let j = &util::jobs(&store)[0];
+            j.state == JobState::Running && j.attempts == 2
+        });
+        // Claimed with its checkpoint, which the claim would have deleted to start afresh.
+        assert!(matches!(
+            store.checkpoint(util::jobs(&store)[0].id).unwrap(),
+            CheckpointStatus::Valid(_)
+        ));
+        child.kill().unwrap();
+        let third = util::finish(child, &args);
+        assert!(
+            third
+                .stdout
+                .contains("failed before, retried (attempt 2 of 2)"),
+            "{third}"
+        );
     }
 }
 
@@ -469,7 +499,7 @@ mod failure {
             &format!(
                 "warning: job 2: failed (attempt 1 of 2), will be retried: {error}
 warning: job 2: failed for good after 2 attempts: {error}
-error: 1 job failed after 2 attempts; see `sweep status`
+error: 1 job failed after 2 attempts; see `sweep status` (`sweep run --max-attempts 3` retries them)
 "
             ),
             &run.stderr,

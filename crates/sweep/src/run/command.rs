@@ -149,9 +149,11 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
             let failed = t.failed.max(counts.failed.saturating_sub(failed_before));
             if failed > 0 {
                 eprintln!(
-                    "error: {} failed after {}; see `sweep status`",
+                    "error: {} failed after {}; see `sweep status` (`sweep run --max-attempts \
+                     {}` retries them)",
                     plural(failed, "job"),
-                    plural(u64::from(c.settings.max_attempts), "attempt")
+                    plural(u64::from(c.settings.max_attempts), "attempt"),
+                    c.settings.max_attempts + 1
                 );
                 return Ok(ExitCode::FAILURE);
             }

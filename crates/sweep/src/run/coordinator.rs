@@ -191,6 +191,22 @@ impl Coordinator {
     }
 
     pub(super) fn fill_idle_slots(&mut self) -> Result<()> {
+        if self.claimable && self.slots.iter().any(|s| s.held.is_none()) {
+            // The jobs of dead processes that have no attempt left fail here (a claim would
+            // fail them silently): say so, and how to resume them.
+            let s = &self.settings;
+            let abandoned = self
+                .store
+                .fail_abandoned(unix_now(), s.stale_after, s.max_attempts)?;
+            for (job, error) in abandoned {
+                self.tally.failed += 1;
+                self.progress.warn(&format!(
+                    "job {job}: failed for good: {error}; its checkpoint is kept, and \
+                     `sweep run --max-attempts {}` resumes it",
+                    s.max_attempts + 1
+                ));
+            }
+        }
         for i in 0..self.slots.len() {
             if !self.claimable {
                 break;
@@ -225,15 +241,19 @@ impl Coordinator {
             }
         };
         let text = format!("job {job} {}", label(&scene));
-        if let ClaimOrigin::Stale {
-            previous_worker,
-            last_heartbeat,
-        } = &claim.origin
-        {
-            self.progress.line(&format!(
+        match &claim.origin {
+            ClaimOrigin::Stale {
+                previous_worker,
+                last_heartbeat,
+            } => self.progress.line(&format!(
                 "{text}: taken over from {previous_worker}, silent for {}",
                 fmt_duration(unix_now() - last_heartbeat)
-            ));
+            )),
+            ClaimOrigin::Failed { last_error } => self.progress.line(&format!(
+                "{text}: failed before, retried (attempt {} of {}); last error: {last_error}",
+                claim.attempts, self.settings.max_attempts
+            )),
+            ClaimOrigin::Pending | ClaimOrigin::Released => {}
         }
         let (resume, wall_base) = match claim.checkpoint {
             CheckpointStatus::Valid(c) if c.format_version == FORMAT_VERSION => {
