@@ -139,7 +139,8 @@ mod run_flags {
                 &["--stale-after", "2"],
                 "error: --stale-after: expected a number of seconds ≥ 5 (heartbeats come every 1 s), got 2\n",
             ),
-            (&["--checkpoint-every=-1"], "error: --checkpoint-every: expected a number of seconds ≥ 0, got -1\n"),
+            (&["--checkpoint-every=-1"], "error: --checkpoint-every: expected a number of seconds ≥ 0 (or inf), got -1\n"),
+            (&["--checkpoint-every", "nan"], "error: --checkpoint-every: expected a number of seconds ≥ 0 (or inf), got NaN\n"),
             (&["--max-attempts", "0"], "error: --max-attempts: expected at least 1, got 0\n"),
         ];
         for (flags, want) in cases {
@@ -154,6 +155,10 @@ mod run_flags {
             1,
             "nothing ran"
         );
+        // An interval beyond what the clock holds means never (it panicked before).
+        let run = dir.sweep(&["run", "--checkpoint-every", "1e30"]);
+        assert_eq!(run.code, Some(0), "{run}");
+        assert_eq!(dir.store().status().unwrap().counts.done, 1, "{run}");
     }
 }
 

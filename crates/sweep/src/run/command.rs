@@ -63,8 +63,8 @@ impl Settings {
             None => std::thread::available_parallelism().map_or(1, |n| n.get()),
         };
         let every = a.checkpoint_every;
-        if !(every.is_finite() && every >= 0.0) {
-            let msg = format!("expected a number of seconds ≥ 0, got {every}");
+        if every.is_nan() || every < 0.0 {
+            let msg = format!("expected a number of seconds ≥ 0 (or inf), got {every}");
             return Err(UsageError::flag("checkpoint-every", msg));
         }
         if !(a.stale_after.is_finite() && a.stale_after >= MIN_STALE_AFTER) {
@@ -83,7 +83,8 @@ impl Settings {
         }
         Ok(Settings {
             workers,
-            checkpoint_every: Duration::from_secs_f64(every),
+            // Beyond what a `Duration` holds (~5.8e11 years): never.
+            checkpoint_every: Duration::try_from_secs_f64(every).unwrap_or(Duration::MAX),
             stale_after: a.stale_after,
             max_attempts: a.max_attempts,
         })
