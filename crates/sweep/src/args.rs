@@ -231,8 +231,9 @@ pub struct BenchArgs {
     /// figure.
     #[arg(long, default_value_t = 5, allow_negative_numbers = true)]
     pub rounds: usize,
-    /// Seed of the initial states.
-    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
+    /// Seed of the initial states (at most 2^53).
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true,
+          value_parser = clap::value_parser!(u64).range(..=crate::scene::MAX_SEED))]
     pub seed: u64,
     /// Neighbour grid under shear: auto (co-moving cells for large boxes), lab (cells fixed
     /// in the box) or comoving (cells moving with the mean flow).
@@ -267,8 +268,9 @@ pub struct SimArgs {
     /// Collisions per particle discarded as transient before statistics are taken.
     #[arg(long, default_value_t = 500.0, allow_negative_numbers = true)]
     pub discard: f64,
-    /// Seed of the random initial state.
-    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
+    /// Seed of the random initial state (at most 2^53).
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true,
+          value_parser = clap::value_parser!(u64).range(..=crate::scene::MAX_SEED))]
     pub seed: u64,
     /// Reduced moment of inertia 4I/(m d²), in (0, 2/3]; 0.4 is a solid sphere.
     #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]

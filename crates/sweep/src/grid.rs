@@ -19,6 +19,8 @@ use std::collections::hash_map::Entry as Seen;
 use std::collections::HashMap;
 
 use granular_engine::params::is_infinity_word;
+
+use crate::scene::MAX_SEED;
 use granular_engine::{Observable, ObservableSet, Scene};
 use serde_json::{Map, Value};
 
@@ -261,10 +263,20 @@ pub fn parse(text: &str) -> Result<RawGrid, String> {
     };
     let seed = match top.get("seed") {
         None => 1,
-        Some(v) => v
-            .as_u64()
-            .ok_or_else(|| format!("seed: expected an integer in [0, 2^64), got {}", shown(v)))?,
+        Some(v) => v.as_u64().filter(|&s| s <= MAX_SEED).ok_or_else(|| {
+            format!(
+                "seed: expected an integer in [0, 2^53 = {MAX_SEED}], got {}",
+                shown(v)
+            )
+        })?,
     };
+    // Replica r runs with seed + r: the last one too must be a seed.
+    if seed.saturating_add(replicas - 1) > MAX_SEED {
+        return Err(format!(
+            "seed: {seed} with {replicas} replicas runs seeds up to {}, beyond 2^53 = {MAX_SEED}",
+            seed as u128 + replicas as u128 - 1
+        ));
+    }
     Ok(RawGrid {
         name,
         base,
@@ -505,6 +517,9 @@ mod tests {
         let g = grid(r#""base": {"n": 100}"#).unwrap();
         assert_eq!((g.replicas, g.seed), (1, 1));
         assert!(g.axes.is_empty());
+        // The largest seed, 2^53, is a seed.
+        let g = grid(r#""base": {"n": 100}, "seed": 9007199254740992"#).unwrap();
+        assert_eq!(g.seed, MAX_SEED);
     }
 
     #[test]
@@ -542,6 +557,18 @@ mod tests {
             (
                 r#""grid": {"observables": [["T"]]}"#,
                 "grid.observables: cannot be a grid list",
+            ),
+            (
+                r#""seed": 18014398509481985"#,
+                "seed: expected an integer in [0, 2^53 = 9007199254740992], got 18014398509481985",
+            ),
+            (
+                r#""seed": -1"#,
+                "seed: expected an integer in [0, 2^53 = 9007199254740992], got -1",
+            ),
+            (
+                r#""seed": 9007199254740991, "replicas": 3"#,
+                "seed: 9007199254740991 with 3 replicas runs seeds up to 9007199254740993, beyond",
             ),
             (
                 r#""replicas": 0"#,

@@ -2,7 +2,7 @@
 //!
 //! Expansion: every combination of the `grid` lists (the Cartesian product, fields in
 //! alphabetical order, the last varying fastest) on top of `base` and the engine's defaults,
-//! times `replicas`. Replica `r` of every point runs with seed `seed + r` (mod 2^64): the
+//! times `replicas`. Replica `r` of every point runs with seed `seed + r` (≤ 2^53): the
 //! seed depends on the grid seed and the replica only, never on the point, so reordering or
 //! extending the lists changes no existing job, and a sweep with more replicas of the same
 //! seed reuses the jobs it shares with one with fewer. Jobs are ordered replica-major (all
@@ -148,7 +148,7 @@ pub fn expand(raw: &RawGrid) -> Result<Plan, String> {
     for r in 0..raw.replicas {
         for p in &scenes {
             let mut scene = p.clone();
-            scene.seed = raw.seed.wrapping_add(r);
+            scene.seed = raw.seed + r;
             canonicalise(&mut scene);
             let json = canonical_json(&scene);
             let hash = scene_hash(&json);

@@ -70,6 +70,10 @@ pub fn label(scene: &Scene) -> String {
     )
 }
 
+/// The largest seed: 2^53, the largest integer up to which every integer is a `f64`, so that a
+/// seed is shown, compared and exported (CSV, JSON read as doubles) exactly.
+pub const MAX_SEED: u64 = 1 << 53;
+
 /// The value of a scene parameter, for grouping, filtering and display.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Param {
