@@ -519,4 +519,29 @@ error: 1 job failed after 2 attempts; see `sweep status` (`sweep run --max-attem
         let again = dir.ok(&["run", "--workers", "1", "--max-attempts", "2"]);
         assert!(done_ids(&again).is_empty(), "{again}");
     }
+
+    /// A store that refuses a write (here locked by another program for longer than the
+    /// busy timeout) stops the run with its error; the jobs it held are put back, so that
+    /// they do not look alive, and the next run resumes them without a new attempt.
+    #[cfg(unix)]
+    #[test]
+    fn an_error_of_the_store_releases_the_held_jobs() {
+        let dir = Dir::new("store-error");
+        dir.write("g.json", &grid("locked", 200, 100_000, "0.1", 1));
+        dir.ok(&["plan", "g.json"]);
+        let args = ["run", "--workers", "1", "--checkpoint-every", "0"];
+        let child = dir.spawn(&args);
+        let store = dir.store();
+        wait_for_checkpoint(&store);
+        let lock = dir.raw();
+        lock.execute_batch("BEGIN IMMEDIATE").unwrap();
+        std::thread::sleep(granular_store::BUSY_TIMEOUT + std::time::Duration::from_secs(3));
+        lock.execute_batch("COMMIT").unwrap();
+        let run = util::finish(child, &args);
+        assert_eq!(run.code, Some(1), "{run}");
+        assert!(run.stderr.contains("database is locked"), "{run}");
+        assert!(run.stderr.contains("note: 1 job released"), "{run}");
+        let job = &util::jobs(&store)[0];
+        assert_eq!((job.state, job.attempts), (JobState::Pending, 1), "{run}");
+    }
 }

@@ -122,7 +122,22 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
     let mut c = Coordinator::new(store, settings, progress, slots, rx);
     let end = c.main_loop();
     c.progress.finish();
-    match end? {
+    let end = match end {
+        Ok(end) => end,
+        Err(error) => {
+            // The store may refuse this too (a lock held by another program, a full disk):
+            // then the jobs are taken over once their heartbeats are stale, as after a crash.
+            match c.release_held() {
+                Ok(n) if n > 0 => eprintln!(
+                    "note: {} released; `sweep run` resumes from the last checkpoint",
+                    plural(n, "job")
+                ),
+                _ => {}
+            }
+            return Err(error);
+        }
+    };
+    match end {
         End::ForceQuit => Ok(ExitCode::from(130)),
         End::Interrupted => {
             c.join_workers();

@@ -229,18 +229,28 @@ impl Coordinator {
             ));
             return Ok(None);
         }
-        let mut released = 0;
-        for s in &self.slots {
-            if let Some(h) = &s.held {
-                if !h.lost && self.store.release_job(h.job, &s.worker)? {
-                    released += 1;
-                }
-            }
-        }
+        let released = self.release_held()?;
         self.progress.line(&format!(
             "quit at once: {} released; they resume from their last checkpoint",
             plural(released, "job")
         ));
         Ok(Some(End::ForceQuit))
+    }
+
+    /// Stops every job this run holds and puts it back in the store, to resume from its last
+    /// checkpoint without a new attempt; returns how many were put back. On a quit at once,
+    /// and on an error of the store: jobs left `running` by a process that has gone would
+    /// look alive until their heartbeats went stale, and then cost an attempt.
+    pub(super) fn release_held(&mut self) -> Result<u64> {
+        let mut released = 0;
+        for s in &self.slots {
+            if let Some(h) = &s.held {
+                h.control.abandon();
+                if !h.lost && self.store.release_job(h.job, &s.worker)? {
+                    released += 1;
+                }
+            }
+        }
+        Ok(released)
     }
 }
