@@ -59,6 +59,20 @@ pub enum EngineError {
         /// The time.
         time: f64,
     },
+    /// The gas has cooled until its thermal speeds are within a small factor of the mean
+    /// velocity that rounding leaves (`Engine::check_not_frozen`): it would go on as a rigid
+    /// body, hardly colliding.
+    #[error(
+        "the gas has cooled to T = {temperature:.2e} (from 1) at {collisions_per_particle:.0} collisions per particle: its thermal speeds are within 1000 times the mean velocity {drift:.1e} that rounding leaves, and it would go on as a rigid body, hardly colliding (a dissipative gas without shear has no steady state: ask for fewer collisions per particle)"
+    )]
+    Frozen {
+        /// The temperature of the motion about the mean velocity.
+        temperature: f64,
+        /// The mean velocity's magnitude.
+        drift: f64,
+        /// Where the run stopped.
+        collisions_per_particle: f64,
+    },
     /// A velocity or spin became non-finite.
     #[error("particle {particle} has a non-finite velocity or spin after a collision")]
     NonFinite {

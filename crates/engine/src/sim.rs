@@ -213,6 +213,10 @@ pub fn enskog_collision_frequency(phi: f64, temperature: f64) -> f64 {
     4.0 * n * carnahan_starling_g(phi) * (std::f64::consts::PI * temperature).sqrt()
 }
 
+/// Thermal speeds within this factor of the gas's mean velocity, a rounding residue, end a
+/// run ([`Engine::check_not_frozen`]).
+const FROZEN_SPEED_RATIO: f64 = 1e3;
+
 /// The density at which the cell width was tuned (the paper's): cells of a quarter of the
 /// mean free path hold 0.45 spheres on average there.
 const CELL_TUNED_PHI: f64 = 0.01;
@@ -484,6 +488,7 @@ impl Engine {
                 }
                 if self.counters.collisions >= self.next_sync {
                     self.sync();
+                    self.check_not_frozen()?;
                     if self.targets_reached() {
                         self.stopped_by_target = true;
                         self.target = self.counters.collisions;
@@ -1335,6 +1340,31 @@ impl Engine {
             p = add(p, c);
         }
         (e, p)
+    }
+
+    /// At a synchronisation point: an error once the thermal motion of the spheres is within
+    /// a factor [`FROZEN_SPEED_RATIO`] of the mean velocity that rounding leaves in a gas of
+    /// zero total momentum (~10^−17 of the initial speeds). A gas that cools without shear
+    /// gets there (its temperature falls exponentially in the collisions, ~10^−9 per 100
+    /// collisions per particle at e = 0.8 with friction): from then on it moves as a rigid
+    /// body, whose cell crossings outnumber its collisions ever more, and the run would not
+    /// end.
+    fn check_not_frozen(&self) -> Result<(), EngineError> {
+        let n = self.kin.len() as f64;
+        let (sum2, p) = self.kin.iter().fold((0.0, [0.0; 3]), |(s, p), k| {
+            let c = self.peculiar(k);
+            (s + norm2(c), add(p, c))
+        });
+        let drift2 = norm2(p) / (n * n);
+        let thermal2 = (sum2 / n - drift2).max(0.0);
+        if drift2 > 0.0 && thermal2 < FROZEN_SPEED_RATIO.powi(2) * drift2 {
+            return Err(EngineError::Frozen {
+                temperature: thermal2 / 3.0,
+                drift: drift2.sqrt(),
+                collisions_per_particle: self.collisions_per_particle(),
+            });
+        }
+        Ok(())
     }
 
     /// Whether every target standard error of the scene is reached (never without targets,

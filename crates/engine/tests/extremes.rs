@@ -63,6 +63,44 @@ fn homogeneous_cooling_is_flagged_not_steady() {
     assert!(stat(&r, "T").mean.is_finite());
 }
 
+/// A rough, strongly dissipative gas without shear cools exponentially in its collisions
+/// (here ~10^−9 per 100 collisions per particle) until its thermal speeds reach the mean
+/// velocity that rounding leaves in its zero total momentum (~10^−17): from there it moves as
+/// a rigid body, hardly colliding, and a run of 2000 collisions per particle would not end. It
+/// stops with an error that says so, at a synchronisation point, the same from a resumption.
+#[test]
+fn a_gas_cooled_to_a_rigid_drift_stops_with_an_error() {
+    let mut s = scene(600, 0.05, 0.8, 0.3, 0.5, 0.0);
+    s.collisions = 2000.0;
+    s.discard = 100.0;
+    s.seed = 5;
+    let mut e = granular_engine::Engine::new(&s).unwrap();
+    let mut snapshots = Vec::new();
+    let err = loop {
+        match e.advance() {
+            Ok(granular_engine::Status::Paused) => snapshots.push(e.snapshot()),
+            Ok(st) => panic!("ended with {st:?} at {} cpp", e.collisions_per_particle()),
+            Err(err) => break err,
+        }
+    };
+    let text = err.to_string();
+    assert!(
+        matches!(err, granular_engine::EngineError::Frozen { temperature, .. } if temperature < 1e-30),
+        "{text}"
+    );
+    assert!(text.contains("rigid body"), "{text}");
+    // Well before the run's end, and where every resumption stops too.
+    let at = e.collisions_per_particle();
+    assert!(at <= 500.0, "{at}");
+    let mut again = granular_engine::Engine::restore(snapshots[1].clone(), None).unwrap();
+    let err2 = loop {
+        if let Err(err) = again.advance() {
+            break err;
+        }
+    };
+    assert_eq!(err2.to_string(), text);
+}
+
 /// μ = 0 exactly is smooth: spins never change, so nothing about them is a property of the
 /// steady state (θ would be the initial θ0 with a zero error bar). θ, θ/(θ+T) and the spins'
 /// distribution statistics are not measured; the translational ones are, and Λ, with spins
