@@ -115,10 +115,11 @@ impl Store {
     /// without writing to it. An older schema is still brought up to [`SCHEMA_VERSION`].
     ///
     /// A store that this process cannot write, whose WAL index (`-shm`) does not exist and
-    /// whose WAL holds nothing, is read as an immutable file when the normal open fails: SQLite
-    /// would have to create the index next to it, which a read-only directory does not allow
-    /// (results shared in a directory others may only read). Such a store is read-only
-    /// ([`Store::is_read_only`]).
+    /// whose WAL holds nothing, is read as an immutable file: SQLite would otherwise create
+    /// the index next to it, which a read-only directory does not allow (results shared in a
+    /// directory others may only read), and which in a directory others may write would be
+    /// left behind, owned by the reader, barring the owner's writes. Such a store is
+    /// read-only ([`Store::is_read_only`]).
     pub fn open_existing(path: impl AsRef<Path>) -> Result<Store> {
         let path = path.as_ref();
         // The flags of `Connection::open` without SQLITE_OPEN_CREATE.
@@ -133,6 +134,15 @@ impl Store {
     /// ([`nothing_to_share`]), the store read as it is ([`Store::open_immutable`]), and the
     /// first error if that fails too.
     fn init_or_immutable(conn: Connection, path: &Path, create: bool) -> Result<Store> {
+        // Read as it is at once when nobody can be writing it: a normal open by a process that
+        // cannot write the file would still create the WAL and its index beside it (where the
+        // directory lets it), owned by this process, and the store's owner could then no longer
+        // open it for writing.
+        if nothing_to_share(path) {
+            if let Ok(store) = Store::open_immutable(path) {
+                return Ok(store);
+            }
+        }
         match Store::init(conn, path.to_path_buf(), create) {
             Err(e) if nothing_to_share(path) => Store::open_immutable(path).map_err(|_| e),
             other => other,
