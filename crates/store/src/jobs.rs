@@ -9,7 +9,7 @@ use rusqlite::{Connection, OptionalExtension, Row, TransactionBehavior};
 use serde::Serialize;
 
 use crate::checkpoints::{clear_progress, load_checkpoint, set_progress};
-use crate::migrations::{JOBS, SWEEP_JOBS};
+use crate::migrations::{CHECKPOINTS, JOBS, SWEEP_JOBS};
 use crate::sweeps::resolve_sweep;
 use crate::{
     check_amount, check_nonempty, unix_now, CheckpointStatus, JobId, JobState, Result, Store,
@@ -275,10 +275,15 @@ impl Store {
 
     /// Puts `job` back to `pending`, keeping its checkpoint, statistics and attempts, if
     /// `worker` holds it; returns whether it did. For an orderly stop (Ctrl-C): checkpoint
-    /// first, then release. The next claim resumes it and does not count a new attempt.
+    /// first, then release. The next claim resumes it and does not count a new attempt. Its
+    /// progress and wall time become its checkpoint's (none: 0), where it will resume, not
+    /// those of its last heartbeat.
     pub fn release_job(&mut self, job: JobId, worker: &str) -> Result<bool> {
         let sql = format!(
-            "UPDATE {JOBS} SET state = 'pending', released = 1
+            "UPDATE {JOBS} SET state = 'pending', released = 1,
+                 progress = COALESCE(
+                     (SELECT collisions_per_particle FROM {CHECKPOINTS} WHERE job_id = ?1), 0.0),
+                 wall_s = COALESCE((SELECT wall_s FROM {CHECKPOINTS} WHERE job_id = ?1), 0.0)
              WHERE id = ?1 AND state = 'running' AND worker = ?2"
         );
         let changed = self.conn.prepare_cached(&sql)?.execute((job, worker))?;

@@ -205,8 +205,13 @@ fn a_released_job_resumes_without_using_an_attempt() {
             &[],
         )
         .unwrap();
+    // A heartbeat past the checkpoint, then a release: the job shows the progress it will
+    // resume from, not the heartbeat's.
+    assert!(store.heartbeat(job, "w1", 1000.5, 450.0, 9.0).unwrap());
     assert!(store.release_job(job, "w1").unwrap());
     assert_eq!(state(&store, job), (JobState::Pending, 1));
+    let row = store.job(job).unwrap().unwrap();
+    assert_eq!(row.progress, 300.0);
 
     // max_attempts = 1 is used up, yet the released job is claimable: resuming is free.
     let again = store.claim_job("w2", 1001.0, 60.0, 1).unwrap().unwrap();
