@@ -18,6 +18,16 @@ use crate::error::UsageError;
 
 /// Opens the store, creating it if missing or empty (`sweep plan`), for writing.
 pub fn open_or_create(path: &Path) -> Result<Store> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            return Err(UsageError(format!(
+                "{}: cannot create the store: no directory {}",
+                path.display(),
+                dir.display()
+            ))
+            .into());
+        }
+    }
     let store = sound(Store::open(path).map_err(classify)?)?;
     refuse_read_only(&store)?;
     Ok(store)

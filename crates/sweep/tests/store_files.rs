@@ -201,3 +201,20 @@ fn a_store_with_a_corrupt_page_is_refused_with_its_name() {
     commands.push(&["plan", "g.json"]);
     assert_all_refused(&dir, &commands, "damaged sweep store: ");
 }
+
+/// A store in a directory that does not exist: plan names the missing directory (and creates
+/// nothing), the reading commands say there is no store.
+#[test]
+fn a_store_in_a_missing_directory_is_refused_naming_the_directory() {
+    let dir = dir_with_grid("store-files-no-dir");
+    let run = dir.sweep(&["plan", "g.json", "--db", "nodir/x.db"]);
+    assert_eq!(run.code, Some(2), "{run}");
+    assert_eq!(
+        run.stderr, "error: nodir/x.db: cannot create the store: no directory nodir\n",
+        "{run}"
+    );
+    assert!(!dir.file("nodir").exists());
+    let run = dir.sweep(&["status", "--db", "nodir/x.db"]);
+    assert_eq!(run.code, Some(2), "{run}");
+    assert!(run.stderr.contains("no such store"), "{run}");
+}
