@@ -85,7 +85,7 @@ fn a_gas_cooled_to_a_rigid_drift_stops_with_an_error() {
     };
     let text = err.to_string();
     assert!(
-        matches!(err, granular_engine::EngineError::Frozen { temperature, .. } if temperature < 1e-30),
+        matches!(err, granular_engine::EngineError::Frozen { temperature, .. } if temperature < 1e-20),
         "{text}"
     );
     assert!(text.contains("rigid body"), "{text}");

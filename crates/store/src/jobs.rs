@@ -255,14 +255,14 @@ impl Store {
 
     /// Marks `failed` the `running` jobs whose worker stopped heartbeating before `now -
     /// stale_after_s` and that have no attempt left under `max_attempts` (what
-    /// [`Store::claim_job`] does before it claims), and returns each with its error, so that
-    /// a run can say so. Their checkpoints are kept.
+    /// [`Store::claim_job`] does before it claims), and returns each with its error and its
+    /// attempts, so that a run can say so. Their checkpoints are kept.
     pub fn fail_abandoned(
         &mut self,
         now: f64,
         stale_after_s: f64,
         max_attempts: u32,
-    ) -> Result<Vec<(JobId, String)>> {
+    ) -> Result<Vec<(JobId, String, u32)>> {
         check_amount("now", now)?;
         check_stale_after(stale_after_s)?;
         let tx = self
@@ -376,23 +376,24 @@ fn check_stale_after(stale_after_s: f64) -> Result<()> {
 }
 
 /// Marks `failed` the running jobs whose worker stopped heartbeating before `cutoff` and
-/// that have no attempt left (their checkpoints kept); returns each with its error.
+/// that have no attempt left (their checkpoints kept); returns each with its error and
+/// attempts.
 fn fail_exhausted_stale(
     conn: &Connection,
     cutoff: f64,
     max_attempts: u32,
-) -> Result<Vec<(JobId, String)>> {
+) -> Result<Vec<(JobId, String, u32)>> {
     let sql = format!(
         "UPDATE {JOBS} SET state = 'failed', finished_at = ?3,
              last_error = printf('worker %s stopped sending heartbeats (last at unix time %.0f) \
                                   during attempt %d of %d', worker, heartbeat, attempts, ?1)
          WHERE state = 'running' AND heartbeat < ?2 AND attempts >= ?1
-         RETURNING id, last_error"
+         RETURNING id, last_error, attempts"
     );
     let mut stmt = conn.prepare_cached(&sql)?;
     let failed = stmt
         .query_map((max_attempts, cutoff, unix_now()), |r| {
-            Ok((r.get(0)?, r.get(1)?))
+            Ok((r.get(0)?, r.get(1)?, r.get(2)?))
         })?
         .collect::<rusqlite::Result<Vec<_>>>()?;
     Ok(failed)

@@ -137,7 +137,9 @@ impl Store {
         // Read as it is at once when nobody can be writing it: a normal open by a process that
         // cannot write the file would still create the WAL and its index beside it (where the
         // directory lets it), owned by this process, and the store's owner could then no longer
-        // open it for writing.
+        // open it for writing. The price: a writer that starts while such a read is under way
+        // may change the file beneath it, which the read may then report as an error (it
+        // writes nothing, and the next read sees the writer's index and reads normally).
         if nothing_to_share(path) {
             if let Ok(store) = Store::open_immutable(path) {
                 return Ok(store);

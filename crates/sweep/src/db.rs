@@ -19,11 +19,19 @@ use crate::error::UsageError;
 /// Opens the store, creating it if missing or empty (`sweep plan`), for writing.
 pub fn open_or_create(path: &Path) -> Result<Store> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        if !dir.is_dir() {
+        let why = match std::fs::metadata(dir) {
+            Ok(m) if m.is_dir() => None,
+            Ok(_) => Some(format!("{} is not a directory", dir.display())),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                Some(format!("no directory {}", dir.display()))
+            }
+            // Unreadable: SQLite's own error says more.
+            Err(_) => None,
+        };
+        if let Some(why) = why {
             return Err(UsageError(format!(
-                "{}: cannot create the store: no directory {}",
-                path.display(),
-                dir.display()
+                "{}: cannot create the store: {why}",
+                path.display()
             ))
             .into());
         }

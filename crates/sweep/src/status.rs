@@ -103,6 +103,14 @@ pub fn run(args: &StatusArgs) -> Result<ExitCode> {
             failed.len() - FAILED_SHOWN
         ));
     }
+    if let Some(most) = failed.iter().map(|row| row.attempts).max() {
+        // A failed job keeps its checkpoint; a run allowing more attempts takes it up.
+        out.push_str(&format!(
+            "failed jobs are retried from their checkpoints by a run that allows more attempts \
+             than they have had (`sweep run --max-attempts {}` retries all)\n",
+            most + 1
+        ));
+    }
     out.push_str(&throughput(&jobs, &gone));
     use std::io::Write;
     std::io::stdout().write_all(out.as_bytes())?;

@@ -263,10 +263,10 @@ mod crash {
             "{second}"
         );
         assert!(
-            second.stderr.contains("job 1: failed for good")
+            second.stderr.contains("job 1: failed: worker")
                 && second
                     .stderr
-                    .contains("`sweep run --max-attempts 2` resumes it"),
+                    .contains("(`sweep run --max-attempts 2` resumes it)"),
             "{second}"
         );
         assert!(second.stdout.contains("0 done, 1 failed"), "{second}");
@@ -513,6 +513,10 @@ error: 1 job failed after 2 attempts; see `sweep status` (`sweep run --max-attem
         let status = dir.ok(&["status"]).stdout;
         assert!(
             status.contains(&format!("failed: job 2 after 2 attempts: {error}\n")),
+            "{status}"
+        );
+        assert!(
+            status.contains("(`sweep run --max-attempts 3` retries all)"),
             "{status}"
         );
         // Nothing is left to retry: a second run has nothing to do.

@@ -57,6 +57,8 @@ pub(super) struct Slot {
 pub(super) struct Tally {
     pub(super) done: u64,
     pub(super) failed: u64,
+    /// The most attempts of a job that failed in this run.
+    pub(super) failed_attempts: u32,
     pub(super) retried: u64,
     pub(super) released: u64,
 }
@@ -198,12 +200,13 @@ impl Coordinator {
             let abandoned = self
                 .store
                 .fail_abandoned(unix_now(), s.stale_after, s.max_attempts)?;
-            for (job, error) in abandoned {
+            for (job, error, attempts) in abandoned {
                 self.tally.failed += 1;
+                self.tally.failed_attempts = self.tally.failed_attempts.max(attempts);
                 self.progress.warn(&format!(
-                    "job {job}: failed for good: {error}; its checkpoint is kept, and \
-                     `sweep run --max-attempts {}` resumes it",
-                    s.max_attempts + 1
+                    "job {job}: failed: {error}; its checkpoint is kept \
+                     (`sweep run --max-attempts {}` resumes it)",
+                    attempts + 1
                 ));
             }
         }

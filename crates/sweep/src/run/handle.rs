@@ -172,6 +172,7 @@ impl Coordinator {
         match self.store.fail_job(job, worker, error, max)? {
             Some(JobState::Failed) => {
                 self.tally.failed += 1;
+                self.tally.failed_attempts = self.tally.failed_attempts.max(attempts);
                 self.progress.warn(&format!(
                     "{text}: failed for good after {}: {error}",
                     plural(u64::from(attempts), "attempt")
