@@ -218,8 +218,7 @@ fn a_store_in_a_missing_directory_is_refused_naming_the_directory() {
     let run = dir.sweep(&["plan", "g.json", "--db", "afile/x.db"]);
     assert_eq!(run.code, Some(2), "{run}");
     assert_eq!(
-        run.stderr,
-        "error: afile/x.db: cannot create the store: afile is not a directory\n",
+        run.stderr, "error: afile/x.db: cannot create the store: afile is not a directory\n",
         "{run}"
     );
     let run = dir.sweep(&["status", "--db", "nodir/x.db"]);
