@@ -140,13 +140,17 @@ impl Store {
         // open it for writing. The price: a writer that starts while such a read is under way
         // may change the file beneath it, which the read may then report as an error (it
         // writes nothing, and the next read sees the writer's index and reads normally).
-        if nothing_to_share(path) {
+        let tried = nothing_to_share(path);
+        if tried {
             if let Ok(store) = Store::open_immutable(path) {
                 return Ok(store);
             }
         }
+        // A writer that closed meanwhile may have left it unshared: then once more, as is.
         match Store::init(conn, path.to_path_buf(), create) {
-            Err(e) if nothing_to_share(path) => Store::open_immutable(path).map_err(|_| e),
+            Err(e) if !tried && nothing_to_share(path) => {
+                Store::open_immutable(path).map_err(|_| e)
+            }
             other => other,
         }
     }

@@ -19,10 +19,10 @@ use std::collections::hash_map::Entry as Seen;
 use std::collections::HashMap;
 
 use granular_engine::params::is_infinity_word;
-
-use crate::scene::MAX_SEED;
 use granular_engine::{Observable, ObservableSet, Scene};
 use serde_json::{Map, Value};
+
+use crate::scene::MAX_SEED;
 
 /// The grid-file version this program reads.
 pub const VERSION: u64 = 1;

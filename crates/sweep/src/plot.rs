@@ -362,16 +362,18 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
                 ("sans-serif", 16),
             )))?;
         }
+        // Theory dashed (dashes of 6 px, gaps of 4), in the plot and in the legend alike.
+        let (dash, gap) = (6, 4);
         for (label, pts) in &theory {
             let style = BLACK.mix(0.7).stroke_width(1);
             chart
-                .draw_series(DashedLineSeries::new(pts.clone(), 6, 4, style))?
+                .draw_series(DashedLineSeries::new(pts.clone(), dash, gap, style))?
                 .label(label.as_str())
                 .legend(move |(x, y)| {
                     plotters::element::DashedPathElement::new(
                         vec![(x, y), (x + 20, y)],
-                        6,
-                        4,
+                        dash,
+                        gap,
                         style,
                     )
                 });
@@ -470,8 +472,8 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
 /// `ratio` against `beta0` (the constant-β model, over the β of the data within [−1, 1], at
 /// the grid's moment of inertia: none when it varies), `Λ = 1/3` of uncorrelated
 /// directions with `lambda`, and the Gaussian's `κ = 3`, `α = 2`, `δ = 1/2` with the
-/// kurtoses and the tail fits (Eqs. 19–21). Each as (label, points) on the drawn axes: `x_range` the whole
-/// axis, `data` the finite x of the data (as drawn).
+/// kurtoses and the tail fits (Eqs. 19–21). Each as (label, points) on the drawn axes:
+/// `x_range` the whole axis, `data` the finite x of the data (as drawn).
 fn theory_lines(
     what: &str,
     by: &str,

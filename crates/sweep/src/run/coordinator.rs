@@ -63,6 +63,14 @@ pub(super) struct Tally {
     pub(super) released: u64,
 }
 
+impl Tally {
+    /// A job failed for good in this run after `attempts`.
+    pub(super) fn count_failure(&mut self, attempts: u32) {
+        self.failed += 1;
+        self.failed_attempts = self.failed_attempts.max(attempts);
+    }
+}
+
 /// Why the main loop ended.
 pub(super) enum End {
     /// Nothing left to claim here or to wait for elsewhere.
@@ -201,8 +209,7 @@ impl Coordinator {
                 .store
                 .fail_abandoned(unix_now(), s.stale_after, s.max_attempts)?;
             for (job, error, attempts) in abandoned {
-                self.tally.failed += 1;
-                self.tally.failed_attempts = self.tally.failed_attempts.max(attempts);
+                self.tally.count_failure(attempts);
                 self.progress.warn(&format!(
                     "job {job}: failed: {error}; its checkpoint is kept \
                      (`sweep run --max-attempts {}` resumes it)",

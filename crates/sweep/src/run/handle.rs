@@ -171,8 +171,7 @@ impl Coordinator {
         let max = self.settings.max_attempts;
         match self.store.fail_job(job, worker, error, max)? {
             Some(JobState::Failed) => {
-                self.tally.failed += 1;
-                self.tally.failed_attempts = self.tally.failed_attempts.max(attempts);
+                self.tally.count_failure(attempts);
                 self.progress.warn(&format!(
                     "{text}: failed for good after {}: {error}",
                     plural(u64::from(attempts), "attempt")
