@@ -234,6 +234,19 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
             .unwrap_or_else(|| format!("no done job measured {}", a.what));
         return Err(UsageError(format!("plot: nothing to draw: {why}")).into());
     }
+    // A word (or the engine's `auto`) has no place on an axis.
+    if let Some(r) = c.rows.iter().find(|r| !matches!(r.x, Param::Num(_))) {
+        return Err(UsageError(format!(
+            "plot: --by {by}: the value {} is not a number; a plot needs a numeric parameter \
+             (sweep query {} --by {by} prints any)",
+            r.x.show(),
+            a.what
+        ))
+        .into());
+    }
+    if let Some(what) = &c.left_out {
+        eprintln!("note: {what}");
+    }
     let finite: Vec<f64> = c
         .rows
         .iter()
@@ -459,11 +472,21 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
         root.present()?;
         Ok(())
     })?;
+    // (Every x is a number by now, so a point is drawn exactly when its mean is finite.)
+    let undrawn = c.rows.iter().filter(|r| !r.mean.is_finite()).count();
     eprintln!(
-        "wrote {}: {} series, {} points",
+        "wrote {}: {} series, {} points{}",
         a.output.display(),
         series.len(),
-        c.rows.len()
+        c.rows.len() - undrawn,
+        if undrawn > 0 {
+            format!(
+                " ({undrawn} more with no finite mean not drawn; sweep query {} --by {by} lists them)",
+                a.what
+            )
+        } else {
+            String::new()
+        }
     );
     Ok(ExitCode::SUCCESS)
 }
@@ -704,6 +727,7 @@ mod tests {
                 .collect(),
             rows: Vec::new(),
             empty: None,
+            left_out: None,
         }
     }
 

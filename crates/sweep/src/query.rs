@@ -3,7 +3,10 @@
 //!
 //! Replicas (jobs that differ only in their seed) are combined: the mean of their means,
 //! with the standard error of that mean from their own errors, `sqrt(Σ stderr_r²) / R`
-//! (independent runs), and the sums of their collisions per particle and wall seconds. A
+//! (independent runs), and the sums of their collisions per particle and wall seconds. Jobs
+//! of one point that share a seed and differ only in their observables or targets ran the
+//! same trajectory (what a run measures, or when a target stops it, changes nothing before
+//! it stops): such a run counts once, by its longest job. A
 //! combined row is steady only if every replica is; the `steady` column says how many were,
 //! so a drifting run is never mixed in silently. Rows are sorted numerically by PARAM with
 //! `inf` last, series by their parameters. The table's header names the parameters that are
@@ -83,6 +86,7 @@ fn parse_filter(text: &str) -> Result<(String, Param), UsageError> {
 
 /// One done job's contribution.
 struct Point {
+    job: JobId,
     params: BTreeMap<String, Param>,
     mean: f64,
     stderr: f64,
@@ -117,6 +121,9 @@ pub(crate) struct Collected {
     pub rows: Vec<Row>,
     /// Why there are no rows, when there are none: `none of the 2 done jobs measured …`.
     pub empty: Option<String>,
+    /// What the rows leave out or count once, for a note: jobs not done, and jobs that
+    /// repeat another's run (`None` when nothing).
+    pub left_out: Option<String>,
 }
 
 fn order_all(a: &[Param], b: &[Param]) -> std::cmp::Ordering {
@@ -132,6 +139,9 @@ pub fn run(args: &QueryArgs) -> Result<ExitCode> {
     let c = collect(args)?;
     if let Some(why) = &c.empty {
         eprintln!("note: {why}");
+    }
+    if let Some(what) = &c.left_out {
+        eprintln!("note: {what}");
     }
     let out = Output {
         stat: &args.stat,
@@ -201,6 +211,7 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
                 continue;
             };
             entry.0 = Some(Point {
+                job: row.job,
                 params: params(&scene),
                 mean: row.scalar.mean,
                 stderr: row.scalar.stderr,
@@ -257,48 +268,123 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
         None => Vec::new(),
     };
 
-    let mut rows: Vec<Row> = Vec::new();
+    // The points of each row, one per run: within a row every parameter but the seed is the
+    // same, so jobs of one seed there ran one trajectory (they differ in what they measured
+    // or in their targets, which are no parameters). The longest of them holds the others'
+    // samples and more; of equal ones the first job.
+    let mut runs: Vec<(Vec<Param>, Param, Vec<&Point>)> = Vec::new();
+    let mut repeats: Vec<JobId> = Vec::new();
     for p in &points {
         let key: Vec<Param> = keys.iter().map(|k| get(p, k)).collect();
         let x = get(p, &by);
-        let i = match rows.iter().position(|r| r.x == x && r.key == key) {
+        let i = match runs.iter().position(|r| r.1 == x && r.0 == key) {
             Some(i) => i,
             None => {
-                rows.push(Row {
-                    key,
-                    x,
-                    mean: 0.0,
-                    stderr: 0.0,
-                    replicas: 0,
-                    steady: 0,
-                    cpp: 0.0,
-                    wall_s: 0.0,
-                });
-                rows.len() - 1
+                runs.push((key, x, Vec::new()));
+                runs.len() - 1
             }
         };
-        // Sums for now; divided below.
-        let row = &mut rows[i];
-        row.mean += p.mean;
-        row.stderr += p.stderr * p.stderr;
-        row.replicas += 1;
-        row.steady += usize::from(p.steady);
-        row.cpp += p.cpp;
-        row.wall_s += p.wall_s;
+        let seed = get(p, "seed");
+        let same = &mut runs[i].2;
+        match same.iter_mut().find(|q| get(q, "seed") == seed) {
+            Some(q) => {
+                if p.cpp > q.cpp {
+                    repeats.push(q.job);
+                    *q = p;
+                } else {
+                    repeats.push(p.job);
+                }
+            }
+            None => same.push(p),
+        }
     }
-    for row in &mut rows {
-        let r = row.replicas as f64;
-        row.mean /= r;
-        row.stderr = row.stderr.sqrt() / r;
-    }
+    let mut rows: Vec<Row> = runs
+        .into_iter()
+        .map(|(key, x, same)| {
+            let r = same.len() as f64;
+            Row {
+                key,
+                x,
+                mean: same.iter().map(|p| p.mean).sum::<f64>() / r,
+                stderr: same.iter().map(|p| p.stderr * p.stderr).sum::<f64>().sqrt() / r,
+                replicas: same.len(),
+                steady: same.iter().filter(|p| p.steady).count(),
+                cpp: same.iter().map(|p| p.cpp).sum(),
+                wall_s: same.iter().map(|p| p.wall_s).sum(),
+            }
+        })
+        .collect();
     rows.sort_by(|a, b| order_all(&a.key, &b.key).then_with(|| a.x.order(&b.x)));
+    // (With nothing done, the note of `empty` says so.)
+    let left_out = if done_jobs == 0 {
+        None
+    } else {
+        left_out(&store, args.sweep.as_deref(), &filters, &mut repeats)?
+    };
     Ok(Collected {
         by,
         keys,
         fixed,
         rows,
         empty,
+        left_out,
     })
+}
+
+/// What a query's rows do not show, for a note: the jobs not done (that `--where` selects),
+/// and the jobs counted once with another's run.
+fn left_out(
+    store: &Store,
+    sweep: Option<&str>,
+    filters: &[(String, Param)],
+    repeats: &mut [JobId],
+) -> Result<Option<String>> {
+    let (mut failed, mut waiting) = (0u64, 0u64);
+    for job in store.jobs(sweep)? {
+        let Ok(scene) = parse_stored(&job.scene) else {
+            continue;
+        };
+        let p = params(&scene);
+        if !filters.iter().all(|(k, v)| p.get(k) == Some(v)) {
+            continue;
+        }
+        match job.state {
+            JobState::Done => {}
+            JobState::Failed => failed += 1,
+            _ => waiting += 1,
+        }
+    }
+    let mut parts = Vec::new();
+    if failed > 0 {
+        parts.push(format!(
+            "{} failed and not shown (sweep status gives the errors)",
+            plural(failed, "job")
+        ));
+    }
+    if waiting > 0 {
+        parts.push(format!(
+            "{} not done yet and not shown (sweep status tells what is left)",
+            plural(waiting, "job")
+        ));
+    }
+    if !repeats.is_empty() {
+        repeats.sort();
+        let ids: Vec<String> = repeats.iter().map(|j| j.0.to_string()).collect();
+        let what = if repeats.len() == 1 {
+            "1 job repeats the run of another job of its point and seed".to_string()
+        } else {
+            format!(
+                "{} jobs repeat the runs of other jobs of their points and seeds",
+                repeats.len()
+            )
+        };
+        parts.push(format!(
+            "{what} (other observables or targets): each run is counted once, by its longest \
+             job (left out: {})",
+            ids.join(", ")
+        ));
+    }
+    Ok((!parts.is_empty()).then(|| parts.join("; ")))
 }
 
 struct Output<'a> {

@@ -126,6 +126,15 @@ fn draws_series_and_curves() {
             vec!["plot", "lambda", "--by", "nope", "-o", "n.svg"],
             "unknown parameter",
         ),
+        // A word, or the engine's `auto`, has no place on an axis.
+        (
+            vec!["plot", "lambda", "--by", "vdf_reference", "-o", "n.svg"],
+            "is not a number",
+        ),
+        (
+            vec!["plot", "lambda", "--by", "cell_size", "-o", "n.svg"],
+            "the value auto is not a number",
+        ),
     ] {
         let (code, err) = sweep(&dir, &args);
         assert_eq!(code, 2, "{args:?}: {err}");

@@ -153,6 +153,75 @@ mod end_to_end {
             "{status}"
         );
     }
+
+    /// Jobs of one point and seed that differ only in their observables or targets ran one
+    /// trajectory: the query counts that run once (by its longest job), not as replicas,
+    /// and says which jobs it left out.
+    #[test]
+    fn a_run_planned_again_with_other_observables_or_a_target_counts_once() {
+        let dir = Dir::new("same-run");
+        let a = grid("a", 100, 400, "0.1", 2);
+        let b = a
+            .replace("\"name\": \"a\"", "\"name\": \"b\"")
+            .replace("[\"T\", \"lambda\"]", "[\"T\", \"lambda\", \"theta\"]");
+        // A loose target stops each run at its first synchronisation point with samples.
+        let c = a
+            .replace("\"name\": \"a\"", "\"name\": \"c\"")
+            .replace("\"seed\": 3,", "\"seed\": 3, \"targets\": {\"lambda\": 1},");
+        assert!(b != a && c != a, "{b}\n{c}");
+        for (name, text) in [("a.json", &a), ("b.json", &b), ("c.json", &c)] {
+            dir.write(name, text);
+            dir.ok(&["plan", name]);
+        }
+        dir.ok(&["run", "--workers", "2"]);
+        let store = dir.store();
+        let jobs = util::jobs(&store);
+        assert_eq!(jobs.len(), 6);
+        // The premise: what a run measures changes nothing of its trajectory (jobs 1, 2 of
+        // seeds 3, 4 against 3, 4 measuring θ too), and a target only stops it earlier.
+        let lambda = |job: i64| {
+            let row = store
+                .scalars(None)
+                .unwrap()
+                .into_iter()
+                .find(|r| r.job.0 == job && r.scalar.name == "lambda")
+                .unwrap();
+            (
+                row.scalar.mean,
+                row.scalar.stderr,
+                row.scalar.collisions_per_particle,
+            )
+        };
+        assert_eq!(lambda(1), lambda(3));
+        assert_eq!(lambda(2), lambda(4));
+        assert!(
+            lambda(5).2 < 400.0 && lambda(6).2 < 400.0,
+            "{:?}",
+            lambda(5)
+        );
+
+        let q = dir.ok(&["query", "lambda", "--by", "mu", "--format", "csv"]);
+        let lines: Vec<&str> = q.stdout.lines().collect();
+        assert_eq!(lines.len(), 2, "{q}");
+        let cells: Vec<&str> = lines[1].split(',').collect();
+        let (m1, e1, _) = lambda(1);
+        let (m2, e2, _) = lambda(2);
+        assert_eq!(cells[1].parse::<f64>().unwrap(), (m1 + m2) / 2.0, "{q}");
+        assert_eq!(
+            cells[2].parse::<f64>().unwrap(),
+            (e1 * e1 + e2 * e2).sqrt() / 2.0,
+            "{q}"
+        );
+        assert_eq!((cells[3], cells[4]), ("2", "800"), "{q}");
+        assert!(
+            q.stderr.contains("4 jobs repeat the runs of other jobs")
+                && q.stderr.contains("(left out: 3, 4, 5, 6)"),
+            "{q}"
+        );
+        // One sweep alone has no repeats.
+        let q = dir.ok(&["query", "lambda", "--by", "mu", "--sweep", "c"]);
+        assert_eq!(q.stderr, "", "{q}");
+    }
 }
 
 // `sweep demo`: plan, run and query in one command.
