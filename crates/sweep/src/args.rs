@@ -71,7 +71,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "K", allow_negative_numbers = true)]
     pub workers: Option<usize>,
     /// Wall seconds between checkpoints of a running job (taken at the engine's next
-    /// synchronisation point); 0 checkpoints at every one.
+    /// synchronisation point); 0 checkpoints at every one, inf never (but at Ctrl-C).
     #[arg(
         long,
         value_name = "SECONDS",
@@ -80,8 +80,8 @@ pub struct RunArgs {
     )]
     pub checkpoint_every: f64,
     /// A running job whose heartbeat is older than this many seconds belongs to a dead
-    /// process and is taken over. At least 5; keep it well above the 1 s heartbeat of
-    /// every process sharing the store.
+    /// process and is taken over. A finite number, at least 5; keep it well above the 1 s
+    /// heartbeat of every process sharing the store.
     #[arg(
         long,
         value_name = "SECONDS",
@@ -299,7 +299,8 @@ pub struct SimArgs {
     /// Bins of the y-profiles (Fig. 3).
     #[arg(long, default_value_t = 15, allow_negative_numbers = true)]
     pub profile_bins: usize,
-    /// Largest pair distance of g(r) and the velocity correlations, diameters (at most L/2).
+    /// Largest pair distance of g(r) and the velocity correlations, diameters (beyond half
+    /// the box, L/2, taken as L/2).
     #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
     pub gr_rmax: f64,
     /// Shell width of g(r) and the velocity correlations, diameters.

@@ -137,7 +137,11 @@ mod run_flags {
             (&["--bogus"], "error: unexpected argument '--bogus' found\n"),
             (
                 &["--stale-after", "2"],
-                "error: --stale-after: expected a number of seconds ≥ 5 (heartbeats come every 1 s), got 2\n",
+                "error: --stale-after: expected a finite number of seconds ≥ 5 (heartbeats come every 1 s), got 2\n",
+            ),
+            (
+                &["--stale-after", "inf"],
+                "error: --stale-after: expected a finite number of seconds ≥ 5 (heartbeats come every 1 s), got inf\n",
             ),
             (&["--checkpoint-every=-1"], "error: --checkpoint-every: expected a number of seconds ≥ 0 (or inf), got -1\n"),
             (&["--checkpoint-every", "nan"], "error: --checkpoint-every: expected a number of seconds ≥ 0 (or inf), got NaN\n"),

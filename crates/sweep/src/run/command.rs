@@ -69,7 +69,7 @@ impl Settings {
         }
         if !(a.stale_after.is_finite() && a.stale_after >= MIN_STALE_AFTER) {
             let msg = format!(
-                "expected a number of seconds ≥ {MIN_STALE_AFTER} (heartbeats come every {} s), got {}",
+                "expected a finite number of seconds ≥ {MIN_STALE_AFTER} (heartbeats come every {} s), got {}",
                 TICK.as_secs(),
                 a.stale_after
             );
