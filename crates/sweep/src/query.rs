@@ -13,7 +13,7 @@
 //! the same for every row (those every grid sets, and the others where they differ from the
 //! engine's default); JSON lists them all.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::process::ExitCode;
 
 use anyhow::Result;
@@ -273,17 +273,18 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
     // or in their targets, which are no parameters). The longest of them holds the others'
     // samples and more; of equal ones the first job.
     let mut runs: Vec<(Vec<Param>, Param, Vec<&Point>)> = Vec::new();
+    // Each row's place in `runs`, by the exact text of its values (stored parameters are
+    // never NaN, and `-0` is stored `0`, so equal texts are equal values): a store of 10^5
+    // points is grouped in one pass.
+    let mut index: HashMap<String, usize> = HashMap::new();
     let mut repeats: Vec<JobId> = Vec::new();
     for p in &points {
         let key: Vec<Param> = keys.iter().map(|k| get(p, k)).collect();
         let x = get(p, &by);
-        let i = match runs.iter().position(|r| r.1 == x && r.0 == key) {
-            Some(i) => i,
-            None => {
-                runs.push((key, x, Vec::new()));
-                runs.len() - 1
-            }
-        };
+        let i = *index.entry(format!("{key:?} {x:?}")).or_insert_with(|| {
+            runs.push((key, x, Vec::new()));
+            runs.len() - 1
+        });
         let seed = get(p, "seed");
         let same = &mut runs[i].2;
         match same.iter_mut().find(|q| get(q, "seed") == seed) {
