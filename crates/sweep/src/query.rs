@@ -370,7 +370,11 @@ fn left_out(
     }
     if !repeats.is_empty() {
         repeats.sort();
-        let ids: Vec<String> = repeats.iter().map(|j| j.0.to_string()).collect();
+        // The first ten, on one line.
+        let mut ids: Vec<String> = repeats.iter().take(10).map(|j| j.0.to_string()).collect();
+        if repeats.len() > 10 {
+            ids.push("…".to_string());
+        }
         let what = if repeats.len() == 1 {
             "1 job repeats the run of another job of its point and seed".to_string()
         } else {
