@@ -484,6 +484,10 @@ impl Engine {
                 }
                 self.collide::<F>(i, j)?;
                 if self.counters.collisions >= self.target {
+                    // The end is checked as the synchronisation points are: a gas that froze
+                    // since the last one (its temperature then mostly the rounding drift)
+                    // gives an error, not results.
+                    self.check_not_frozen()?;
                     return Ok(Status::Finished);
                 }
                 if self.counters.collisions >= self.next_sync {

@@ -101,6 +101,30 @@ fn a_gas_cooled_to_a_rigid_drift_stops_with_an_error() {
     assert_eq!(err2.to_string(), text);
 }
 
+/// The end of a run is checked like a synchronisation point: smooth spheres at e = 0.5 cool
+/// by Haff's law to the rounding drift between the points at 200 and 300 collisions per
+/// particle, and a run asked to end at 280 stops there with the error, not with results whose
+/// temperature is partly the drift. The same gas asked to end at 200 finishes.
+#[test]
+fn a_run_that_ends_frozen_between_synchronisation_points_stops_with_the_error() {
+    let mut s = scene(1000, 0.01, 0.5, -1.0, f64::INFINITY, 0.0);
+    s.discard = 100.0;
+    s.seed = 21;
+    s.collisions = 200.0;
+    let mut e = granular_engine::Engine::new(&s).unwrap();
+    e.run()
+        .expect("not frozen yet at 200 collisions per particle");
+    s.collisions = 280.0;
+    let mut e = granular_engine::Engine::new(&s).unwrap();
+    let err = e.run().expect_err("frozen by 280 collisions per particle");
+    let text = err.to_string();
+    assert!(
+        matches!(err, granular_engine::EngineError::Frozen { collisions_per_particle, .. }
+            if collisions_per_particle == 280.0),
+        "{text}"
+    );
+}
+
 /// μ = 0 exactly is smooth: spins never change, so nothing about them is a property of the
 /// steady state (θ would be the initial θ0 with a zero error bar). θ, θ/(θ+T) and the spins'
 /// distribution statistics are not measured; the translational ones are, and Λ, with spins
