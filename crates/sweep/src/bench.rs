@@ -267,7 +267,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             _ => String::new(),
         };
         eprintln!(
-            "peak resident memory of this process, all scenes and N together: {:.0} MB{per}",
+            "peak resident memory of this process, all scenes and N together: {:.0} MiB{per}",
             peak as f64 / 1048576.0
         );
     }
