@@ -139,13 +139,16 @@ impl Engine {
         } else {
             Vec::new()
         };
-        // Velocity components of the distributions: about the profile, or the cell means.
-        let (zc, zo) = if lay.vdf_cell_reference {
-            self.cell_referenced(&pos)
+        // Velocity components of the distributions: about the profile (those above, not
+        // copied), or the cell means.
+        let referenced;
+        let (zc, zo): (&[V3], &[V3]) = if lay.vdf_cell_reference {
+            referenced = self.cell_referenced(&pos);
+            (&referenced.0, &referenced.1)
         } else {
-            (c.clone(), om.clone())
+            (&c, &om)
         };
-        let comp = |i: usize, k: usize| component(&zc, &zo, i, k);
+        let comp = |i: usize, k: usize| component(zc, zo, i, k);
         for cp in Comp::ALL {
             let k = cp.index();
             let Some(mo) = lay.moments[k] else { continue };
