@@ -66,19 +66,24 @@ fn parse_filter(text: &str) -> Result<(String, Param), UsageError> {
         .ok_or_else(|| UsageError::flag("where", format!("expected KEY=VALUE, got \"{text}\"")))?;
     let key = param_name("where", key.trim())?;
     let value = Param::parse(value);
-    // A numeric parameter (a number, or `auto` for the engine's choice) takes no word, and
-    // NaN equals nothing: either would match no job and say only that.
+    // A numeric parameter (a number, or `auto` where the engine may choose) takes no word, a
+    // word parameter no number, and NaN equals nothing: each would match no job and say only
+    // that.
     let template = default_params();
-    let numeric = matches!(template.get(&key), Some(Param::Num(_) | Param::Auto));
-    let bad = match &value {
-        Param::Text(_) => numeric,
-        Param::Num(x) => x.is_nan(),
-        Param::Auto => matches!(template.get(&key), Some(Param::Num(_))),
+    let ok = match (&value, template.get(&key)) {
+        (Param::Num(x), Some(Param::Num(_) | Param::Auto)) => !x.is_nan(),
+        (Param::Auto, Some(Param::Auto)) | (Param::Text(_), Some(Param::Text(_))) => true,
+        (_, None) => true,
+        _ => false,
     };
-    if bad {
+    if !ok {
+        let takes = match template.get(&key) {
+            Some(Param::Text(_)) => "a word",
+            _ => "a number",
+        };
         return Err(UsageError::flag(
             "where",
-            format!("{text}: {key} takes a number"),
+            format!("{text}: {key} takes {takes}"),
         ));
     }
     Ok((key, value))
@@ -563,6 +568,21 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("KEY=VALUE"));
+        // Each kind of parameter takes its own kind of value.
+        assert_eq!(
+            f("vdf_reference=cells"),
+            ("vdf_reference".to_string(), Param::Text("cells".into()))
+        );
+        for (bad, takes) in [
+            ("vdf_reference=1", "vdf_reference takes a word"),
+            ("vdf_reference=auto", "vdf_reference takes a word"),
+            ("e=abc", "e takes a number"),
+            ("e=auto", "e takes a number"),
+            ("mu=nan", "mu takes a number"),
+        ] {
+            let err = parse_filter(bad).unwrap_err().to_string();
+            assert!(err.ends_with(takes), "{bad}: {err}");
+        }
     }
 
     #[test]
