@@ -33,23 +33,61 @@ pub fn collisions_done(row: &JobRow, scene: &Scene) -> f64 {
     row.progress * scene.n as f64 / 2.0
 }
 
-/// The speed of the done jobs: their collisions over their wall time.
-pub fn from_done(rows: &[JobRow]) -> Option<Speed> {
-    let (mut collisions, mut wall, mut count) = (0.0, 0.0, 0usize);
-    for row in rows.iter().filter(|r| r.state == JobState::Done) {
-        if let Ok(scene) = parse_stored(&row.scene) {
-            collisions += collisions_done(row, &scene);
-            wall += row.wall_s;
-            count += 1;
+/// The speeds of the store's done jobs by density and size: the speed changes tenfold from
+/// φ = 0.001 to 0.3, and grows slower with N beyond the caches, so one figure for a store of
+/// several would be wrong by that much for some of its jobs.
+#[derive(Clone, Debug, Default)]
+pub struct Measured {
+    /// `(φ, N, collisions, wall seconds, jobs)` of the done jobs of each φ and N.
+    groups: Vec<(f64, usize, f64, f64, usize)>,
+}
+
+impl Measured {
+    /// From the done jobs of `rows` (those with a wall time).
+    pub fn from_done(rows: &[JobRow]) -> Measured {
+        let mut m = Measured::default();
+        for row in rows
+            .iter()
+            .filter(|r| r.state == JobState::Done && r.wall_s > 0.0)
+        {
+            let Ok(scene) = parse_stored(&row.scene) else {
+                continue;
+            };
+            let c = collisions_done(row, &scene);
+            match m
+                .groups
+                .iter_mut()
+                .find(|g| g.0 == scene.phi && g.1 == scene.n)
+            {
+                Some(g) => (g.2, g.3, g.4) = (g.2 + c, g.3 + row.wall_s, g.4 + 1),
+                None => m.groups.push((scene.phi, scene.n, c, row.wall_s, 1)),
+            }
         }
+        m
     }
-    (count > 0 && wall > 0.0).then(|| Speed {
-        collisions_per_s: collisions / wall,
-        source: format!(
-            "measured on {count} done job{}",
-            if count == 1 { "" } else { "s" }
-        ),
-    })
+
+    /// Collisions per second of one worker on a job like `scene`: the done jobs of its φ and
+    /// N, else those of its φ at the nearest N; `None` when no done job has its φ.
+    pub fn speed(&self, scene: &Scene) -> Option<f64> {
+        let distance = |n: usize| (n as f64 / scene.n as f64).ln().abs();
+        self.groups
+            .iter()
+            .filter(|g| g.0 == scene.phi)
+            .min_by(|a, b| distance(a.1).total_cmp(&distance(b.1)))
+            .map(|g| g.2 / g.3)
+    }
+
+    /// Done jobs measured.
+    pub fn jobs(&self) -> usize {
+        self.groups.iter().map(|g| g.4).sum()
+    }
+}
+
+/// A job's own pace so far, collisions per second: its progress over its wall time (a running
+/// job, or one stopped with a checkpoint); `None` before it has any.
+pub fn own_speed(row: &JobRow, scene: &Scene) -> Option<f64> {
+    let c = collisions_done(row, scene);
+    (c > 0.0 && row.wall_s > 0.0).then(|| c / row.wall_s)
 }
 
 /// Times a short run of `scene` (at most [`CALIBRATION_N`] spheres, [`CALIBRATION_CPP`]
@@ -98,14 +136,19 @@ pub fn cores() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-/// Wall seconds of jobs taking `times` seconds each, one at a time per worker, on `cores`
-/// workers: at least each worker's share of the whole and the longest job. With the workers
-/// that get a job (`cores`, or fewer when there are fewer jobs; at least 1).
+/// Wall seconds of jobs taking `times` seconds each, in that order (the order `sweep run`
+/// takes them), one at a time per worker, on `cores` workers: each job goes to the worker that
+/// is free first, so a long job last keeps one worker busy after the others are done. With
+/// the workers that get a job (`cores`, or fewer when there are fewer jobs; at least 1).
 pub fn wall_time(times: &[f64], cores: usize) -> (usize, f64) {
     let workers = cores.min(times.len()).max(1);
-    let cpu: f64 = times.iter().sum();
-    let wall = times.iter().fold(cpu / workers as f64, |a, &t| a.max(t));
-    (workers, wall)
+    let mut free = vec![0.0f64; workers];
+    for &t in times {
+        if let Some(first) = free.iter_mut().min_by(|a, b| a.total_cmp(b)) {
+            *first += t;
+        }
+    }
+    (workers, free.into_iter().fold(0.0, f64::max))
 }
 
 /// A count in three significant digits: `950`, `1.23e6`.
@@ -150,6 +193,16 @@ mod tests {
             note.contains("N = 1000000") && note.contains("N = 1000;"),
             "{note}"
         );
+    }
+
+    /// Jobs go to the worker free first, in their order: a long job last keeps one worker
+    /// busy after the other is done, one first does not.
+    #[test]
+    fn the_wall_time_follows_the_order_of_the_jobs() {
+        assert_eq!(wall_time(&[1.0, 1.0, 1.0, 1.0, 6.0], 2), (2, 8.0));
+        assert_eq!(wall_time(&[6.0, 1.0, 1.0, 1.0, 1.0], 2), (2, 6.0));
+        assert_eq!(wall_time(&[2.0], 4), (1, 2.0));
+        assert_eq!(wall_time(&[], 2), (1, 0.0));
     }
 
     #[test]

@@ -325,9 +325,10 @@ pub fn store(text: &str, plan: &Plan, db: &Path) -> Result<()> {
     estimate(&store, plan)
 }
 
-/// Prints what is left to run of the sweep and its estimated CPU time, at the speed of the
-/// store's done jobs or, without any, of a short calibration run for each density of the jobs
-/// left.
+/// Prints what is left to run of the sweep and its estimated CPU time: each job at the speed
+/// of the store's done jobs of its density (and nearest size) or, without any, of a short
+/// calibration run for that density. Jobs with targets may end before their collisions: the
+/// figure is then a bound.
 fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
     let left: Vec<(Scene, f64)> = store
         .jobs(Some(&plan.name))?
@@ -346,68 +347,89 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
     let work: f64 = left.iter().map(|(_, w)| w).sum();
     let jobs = plural(left.len() as u64, "job");
     let cores = cost::cores();
-    // Speeds of one worker: that of the done jobs for every job (`None`), or one calibration
-    // run per density, since the speed changes tenfold from φ = 0.001 to 0.3.
-    let (speeds, note): (Vec<(Option<f64>, cost::Speed)>, _) =
-        match cost::from_done(&store.jobs(None)?) {
-            Some(speed) => (vec![(None, speed)], None),
-            None => {
-                let mut speeds = Vec::new();
-                for (scene, _) in &left {
-                    if speeds.iter().any(|(phi, _)| *phi == Some(scene.phi)) {
-                        continue;
-                    }
-                    let Some(speed) = cost::calibrate(scene) else {
-                        writeln!(
-                            std::io::stdout(),
-                            "left to run: {jobs}, {} collisions (speed unknown: the calibration \
-                             run of {} failed)",
-                            fmt_count(work),
-                            label(scene)
-                        )?;
-                        return Ok(());
-                    };
-                    speeds.push((Some(scene.phi), speed));
-                }
-                let largest = left.iter().map(|(s, _)| s.n).max().unwrap_or(0);
-                (speeds, cost::size_note(largest))
-            }
-        };
-    let speed_of = |scene: &Scene| {
-        speeds
-            .iter()
-            .find(|(phi, _)| phi.is_none_or(|p| p == scene.phi))
-            .map_or(f64::NAN, |(_, s)| s.collisions_per_s)
-    };
-    let speed = match speeds.as_slice() {
-        [(_, one)] => format!(
-            "at {} collisions/s {}",
-            fmt_count(one.collisions_per_s),
-            one.source
-        ),
-        many => {
-            let rates = many.iter().map(|(_, s)| s.collisions_per_s);
-            let lo = rates.clone().fold(f64::INFINITY, f64::min);
-            let hi = rates.fold(0.0, f64::max);
-            format!(
-                "at {} to {} collisions/s measured on {} calibration runs, one per φ",
-                fmt_count(lo),
-                fmt_count(hi),
-                many.len()
-            )
+    let measured = cost::Measured::from_done(&store.jobs(None)?);
+    // Speeds of one worker, job by job; one calibration run per density without done jobs.
+    let mut calibrated: Vec<(f64, cost::Speed)> = Vec::new();
+    let (mut rates, mut from_done, mut largest_calibrated) = (Vec::new(), 0usize, 0usize);
+    for (scene, _) in &left {
+        if let Some(rate) = measured.speed(scene) {
+            rates.push(rate);
+            from_done += 1;
+            continue;
         }
+        largest_calibrated = largest_calibrated.max(scene.n);
+        if let Some((_, s)) = calibrated.iter().find(|(phi, _)| *phi == scene.phi) {
+            rates.push(s.collisions_per_s);
+            continue;
+        }
+        let Some(speed) = cost::calibrate(scene) else {
+            writeln!(
+                std::io::stdout(),
+                "left to run: {jobs}, {} collisions (speed unknown: the calibration run of {} \
+                 failed)",
+                fmt_count(work),
+                label(scene)
+            )?;
+            return Ok(());
+        };
+        rates.push(speed.collisions_per_s);
+        calibrated.push((scene.phi, speed));
+    }
+    let lo = rates.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = rates.iter().copied().fold(0.0, f64::max);
+    let at = if lo == hi {
+        fmt_count(lo)
+    } else {
+        format!("{} to {}", fmt_count(lo), fmt_count(hi))
     };
-    let times: Vec<f64> = left.iter().map(|(s, w)| w / speed_of(s)).collect();
+    let done_text = (from_done > 0).then(|| {
+        format!(
+            "the store's {} {}",
+            plural(measured.jobs() as u64, "done job"),
+            if from_done == left.len() {
+                "of their densities".to_string()
+            } else {
+                format!("for {from_done} of them")
+            }
+        )
+    });
+    let calibration_text = match calibrated.as_slice() {
+        [] => None,
+        [(_, one)] => Some(one.source.replace("measured on ", "")),
+        many => Some(format!("{} calibration runs, one per φ", many.len())),
+    };
+    let source = [done_text, calibration_text]
+        .into_iter()
+        .flatten()
+        .collect::<Vec<_>>()
+        .join(" and ");
+    let times: Vec<f64> = left
+        .iter()
+        .zip(&rates)
+        .map(|((_, w), rate)| w / rate)
+        .collect();
     let cpu: f64 = times.iter().sum();
     let (_, wall) = cost::wall_time(&times, cores);
+    let targeted = left.iter().filter(|(s, _)| !s.targets.is_empty()).count();
+    let about = if targeted > 0 { "at most" } else { "about" };
     writeln!(
         std::io::stdout(),
-        "left to run: {jobs}, {} collisions, about {} of CPU time ({} on {cores} cores) {speed}",
+        "left to run: {jobs}, {} collisions, {about} {} of CPU time ({} on {cores} cores) at {at} \
+         collisions/s measured on {source}",
         fmt_count(work),
         fmt_duration(cpu),
         fmt_duration(wall),
     )?;
-    if let Some(note) = note {
+    if targeted > 0 {
+        writeln!(
+            std::io::stdout(),
+            "note: {} of them {} targets and may end well before their collisions (the times \
+             above are for every collision)",
+            targeted,
+            if targeted == 1 { "has" } else { "have" }
+        )?;
+    }
+    if let Some(note) = cost::size_note(largest_calibrated) {
         writeln!(std::io::stdout(), "{note}")?;
     }
     Ok(())

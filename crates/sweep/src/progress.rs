@@ -102,7 +102,13 @@ impl Progress {
     /// The overall state: jobs done of total, collisions done of total.
     pub fn overall(&self, done: u64, total: u64, work_done: f64, work_total: f64) {
         self.overall.set_length(work_total.max(0.0) as u64);
+        let first = self.overall.position() == 0;
         self.overall.set_position(work_done.max(0.0) as u64);
+        if first {
+            // The work already in the store when the run began is no work of this run: the
+            // rate (and the ETA) start from here.
+            self.overall.reset_eta();
+        }
         self.overall
             .set_message(format!("{done}/{total} jobs done"));
     }

@@ -1,8 +1,11 @@
 //! `sweep status`: jobs per state per sweep, the running and failed jobs, throughput and ETA.
 //!
-//! Throughput is collisions per wall second of one worker, measured on the done jobs (or, before
-//! any is done, on the running ones). The ETA divides the collisions left by that speed times
-//! the number of jobs running now (at least one).
+//! Throughput is collisions per wall second of one worker, measured on the done jobs of each
+//! density and size (or, before any is done, on the running ones). The ETA takes each job
+//! left at its own pace so far (a running job, or one stopped with a checkpoint), else at that
+//! of the done jobs of its density and nearest size, else at the pace of all jobs measured,
+//! and lays them on the workers running now (or this machine's cores) in the order they run.
+//! A job with targets may end before its collisions: the ETA is then a bound.
 
 use std::process::ExitCode;
 use std::time::{SystemTime, UNIX_EPOCH};
@@ -11,7 +14,7 @@ use anyhow::Result;
 use granular_store::{CheckpointStatus, JobId, JobRow, JobState, StateCounts};
 
 use crate::args::{StatusArgs, DEFAULT_STALE_AFTER};
-use crate::cost::{self, fmt_count, fmt_duration, Speed};
+use crate::cost::{self, fmt_count, fmt_duration};
 use crate::db;
 use crate::plan::plural;
 use crate::scene::{label, parse_stored};
@@ -128,73 +131,101 @@ fn job_name(row: &JobRow) -> String {
 /// The throughput and ETA lines; `gone`: the running jobs whose process is gone (they count
 /// as left, not as running).
 fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
-    // The collisions left of each job.
-    let mut lefts: Vec<f64> = Vec::new();
-    let (mut run_collisions, mut run_wall) = (0.0, 0.0);
+    let measured = cost::Measured::from_done(jobs);
+    let is_gone = |row: &JobRow| gone.iter().any(|(id, _)| *id == row.id);
+    // The jobs left, the running ones first (they hold the workers), each with the
+    // collisions it has left and its speed if known; and the pace of every job measured.
+    let mut left: Vec<(bool, f64, Option<f64>, bool)> = Vec::new();
+    let (mut all_collisions, mut all_wall) = (0.0, 0.0);
     for row in jobs {
         let Ok(scene) = parse_stored(&row.scene) else {
             continue;
         };
-        if matches!(row.state, JobState::Pending | JobState::Running) {
-            lefts.push((scene.collisions - row.progress).max(0.0) * scene.n as f64 / 2.0);
+        // Every job's work so far (a failed job's too: it ran on this machine).
+        if cost::own_speed(row, &scene).is_some() {
+            all_collisions += cost::collisions_done(row, &scene);
+            all_wall += row.wall_s;
         }
-        if row.state == JobState::Running {
-            run_collisions += cost::collisions_done(row, &scene);
-            run_wall += row.wall_s;
+        if matches!(row.state, JobState::Pending | JobState::Running) {
+            let remaining = (scene.collisions - row.progress).max(0.0) * scene.n as f64 / 2.0;
+            let speed = cost::own_speed(row, &scene).or_else(|| measured.speed(&scene));
+            let running = row.state == JobState::Running && !is_gone(row);
+            left.push((running, remaining, speed, !scene.targets.is_empty()));
         }
     }
-    let speed = cost::from_done(jobs).or_else(|| {
-        (run_wall > 0.0 && run_collisions > 0.0).then(|| Speed {
-            collisions_per_s: run_collisions / run_wall,
-            source: "measured on the running jobs".to_string(),
-        })
-    });
-    let running = jobs
-        .iter()
-        .filter(|j| j.state == JobState::Running)
-        .filter(|j| gone.iter().all(|(id, _)| *id != j.id))
-        .count();
-    let left: f64 = lefts.iter().sum();
-    let left_jobs = lefts.len() as u64;
+    // (A stable sort: within each group, the order of the jobs.)
+    left.sort_by_key(|(running, ..)| !running);
+    let overall = (all_wall > 0.0).then(|| all_collisions / all_wall);
+    let running = left.iter().filter(|j| j.0).count();
     let mut out = String::new();
-    if let Some(s) = &speed {
+    if let Some(rate) = overall {
+        let source = if measured.jobs() > 0 {
+            plural(measured.jobs() as u64, "done job")
+        } else {
+            "the jobs run so far".to_string()
+        };
         out.push_str(&format!(
-            "throughput: {} collisions/s per job ({})\n",
-            fmt_count(s.collisions_per_s),
-            s.source
+            "throughput: {} collisions/s per job (measured on {source})\n",
+            fmt_count(rate)
         ));
     }
-    if left_jobs == 0 {
+    if left.is_empty() {
         out.push_str("nothing left to run\n");
         return out;
     }
+    let collisions: f64 = left.iter().map(|j| j.1).sum();
     let left_text = format!(
         "left: {}, {} collisions",
-        plural(left_jobs, "job"),
-        fmt_count(left)
+        plural(left.len() as u64, "job"),
+        fmt_count(collisions)
     );
-    match speed {
-        // While jobs run, at the pace of as many at a time.
-        Some(s) if running > 0 => out.push_str(&format!(
-            "{left_text}, about {} with {} at a time\n",
-            fmt_duration(left / (s.collisions_per_s * running as f64)),
-            plural(running as u64, "job")
-        )),
-        // Nothing running: as `plan` says it, on every core of this machine.
-        Some(s) => {
-            let times: Vec<f64> = lefts.iter().map(|c| c / s.collisions_per_s).collect();
-            let (cores, wall) = cost::wall_time(&times, cost::cores());
-            let cpu = left / s.collisions_per_s;
-            out.push_str(&format!(
-                "{left_text}, about {} of CPU time ({} on {} with `sweep run --workers {cores}`)\n",
-                fmt_duration(cpu),
-                fmt_duration(wall),
-                plural(cores as u64, "core")
-            ));
-        }
-        None => out.push_str(&format!(
+    let Some(fallback) = overall else {
+        out.push_str(&format!(
             "{left_text} (no speed measured yet: run `sweep run`)\n"
-        )),
+        ));
+        return out;
+    };
+    let times: Vec<f64> = left
+        .iter()
+        .map(|(_, c, speed, _)| c / speed.unwrap_or(fallback))
+        .collect();
+    let guessed = left.iter().filter(|j| j.2.is_none()).count();
+    let targeted = left.iter().filter(|j| j.3).count();
+    let about = if targeted > 0 { "at most" } else { "about" };
+    if running > 0 {
+        // While jobs run, on as many workers.
+        let (_, wall) = cost::wall_time(&times, running);
+        out.push_str(&format!(
+            "{left_text}, {about} {} with {} at a time\n",
+            fmt_duration(wall),
+            plural(running as u64, "job")
+        ));
+    } else {
+        // Nothing running: as `plan` says it, on every core of this machine.
+        let (cores, wall) = cost::wall_time(&times, cost::cores());
+        out.push_str(&format!(
+            "{left_text}, {about} {} of CPU time ({} on {} with `sweep run --workers {cores}`)\n",
+            fmt_duration(times.iter().sum()),
+            fmt_duration(wall),
+            plural(cores as u64, "core")
+        ));
+    }
+    if guessed > 0 {
+        out.push_str(&format!(
+            "note: {} of a density no job has run yet {} counted at the pace of \
+             the others (`sweep plan` of {} grid measures {})\n",
+            plural(guessed as u64, "job"),
+            if guessed == 1 { "is" } else { "are" },
+            if guessed == 1 { "its" } else { "their" },
+            if guessed == 1 { "it" } else { "them" },
+        ));
+    }
+    if targeted > 0 {
+        out.push_str(&format!(
+            "note: {} of them {} targets and may end well before their collisions\n",
+            targeted,
+            if targeted == 1 { "has" } else { "have" }
+        ));
     }
     out
 }

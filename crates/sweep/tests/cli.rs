@@ -165,6 +165,48 @@ mod plan {
         );
     }
 
+    /// Done jobs set the speed of the jobs of their density only: a store that has run a
+    /// dilute sweep still calibrates a dense one, and the same density again takes the done
+    /// jobs' speed. Jobs with targets are given a bound.
+    #[test]
+    fn done_jobs_set_the_speed_of_their_density_only() {
+        let dir = Dir::new("plan-done-density");
+        dir.write("a.json", &grid("a", 100, 400, "0.1", 1));
+        dir.ok(&["plan", "a.json"]);
+        dir.ok(&["run", "--workers", "1"]);
+        // A denser sweep: calibrated, not taken at the dilute jobs' speed.
+        dir.write(
+            "d.json",
+            r#"{"version": 1, "name": "d",
+  "base": {"n": 100, "e": 0.9, "beta0": 0, "mu": 1, "collisions": 400, "discard": 100},
+  "grid": {"phi": [0.01, 0.3]}, "seed": 3}
+"#,
+        );
+        let out = dir.ok(&["plan", "d.json"]);
+        let line = out.stdout.lines().nth(1).unwrap_or_default();
+        assert!(
+            line.contains(" collisions/s measured on the store's 1 done job for 1 of them and a ")
+                && line.ends_with(" calibration run"),
+            "{out}"
+        );
+        // The same density as the done job, with a target: its speed, and a bound.
+        dir.write(
+            "t.json",
+            &grid("t", 100, 4000, "1", 1).replace(
+                "\"seed\": 3,",
+                "\"seed\": 9, \"targets\": {\"lambda\": 0.01},",
+            ),
+        );
+        let out = dir.ok(&["plan", "t.json"]);
+        let lines: Vec<&str> = out.stdout.lines().collect();
+        assert!(
+            lines[1].contains(", at most ")
+                && lines[1].ends_with(" measured on the store's 1 done job of their densities"),
+            "{out}"
+        );
+        assert!(lines[2].starts_with("note: 1 of them has targets"), "{out}");
+    }
+
     #[test]
     fn sweeps_share_the_jobs_of_their_common_points() {
         let dir = Dir::new("plan-shared");
