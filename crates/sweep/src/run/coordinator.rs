@@ -265,9 +265,11 @@ impl Coordinator {
             )),
             ClaimOrigin::Pending | ClaimOrigin::Released => {}
         }
-        let (resume, wall_base) = match claim.checkpoint {
+        // The checkpoint's progress is the job's from the claim on: a heartbeat before the
+        // worker has restored it reports that, not 0.
+        let (resume, wall_base, cpp_base) = match claim.checkpoint {
             CheckpointStatus::Valid(c) if c.format_version == FORMAT_VERSION => {
-                (Some(c.blob), c.wall_s)
+                (Some(c.blob), c.wall_s, c.collisions_per_particle)
             }
             CheckpointStatus::Valid(c) => {
                 self.progress.warn(&format!(
@@ -276,7 +278,7 @@ impl Coordinator {
                     c.format_version, FORMAT_VERSION, c.collisions_per_particle
                 ));
                 self.store.discard_checkpoint(job, &worker)?;
-                (None, 0.0)
+                (None, 0.0, 0.0)
             }
             CheckpointStatus::Corrupt {
                 stored,
@@ -289,9 +291,9 @@ impl Coordinator {
                      {stored:016x} stored); restarting from scratch (losing \
                      {collisions_per_particle:.0} collisions per particle)"
                 ));
-                (None, 0.0)
+                (None, 0.0, 0.0)
             }
-            CheckpointStatus::Absent => (None, 0.0),
+            CheckpointStatus::Absent => (None, 0.0, 0.0),
         };
         let control = Arc::new(Control::default());
         let held = Held {
@@ -301,7 +303,7 @@ impl Coordinator {
             attempts: claim.attempts,
             n: scene.n,
             total: scene.collisions,
-            cpp: 0.0,
+            cpp: cpp_base,
             wall_s: wall_base,
             lost: false,
         };
@@ -321,6 +323,11 @@ impl Coordinator {
             bail!("worker {i} has stopped");
         }
         self.slots[i].held = Some(held);
+        if cpp_base > 0.0 {
+            // The overall bar counted the job's stored progress until now, and counts it as
+            // the held job's from here: not counted again, it would count twice.
+            self.refresh_overall()?;
+        }
         Ok(())
     }
 }

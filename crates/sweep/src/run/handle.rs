@@ -45,17 +45,12 @@ impl Coordinator {
                 let (text, total) = (h.label.clone(), h.total);
                 self.progress.start_job(slot, &text, cpp, total);
                 self.progress.line(&line);
-                // The overall bar counted a resumed job's stored progress until now, and
-                // counts its live progress from here: not counted again, it would count twice.
-                if resumed {
-                    self.refresh_overall()?;
-                }
             }
             Msg::BadCheckpoint { slot, job, reason } => {
                 let Some(h) = self.held(slot, job) else {
                     return Ok(());
                 };
-                h.wall_s = 0.0;
+                (h.cpp, h.wall_s) = (0.0, 0.0);
                 let text = format!(
                     "{}: its checkpoint cannot be used ({reason}); restarting from scratch",
                     h.label
