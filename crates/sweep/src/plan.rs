@@ -409,16 +409,18 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
         .map(|((_, w), rate)| w / rate)
         .collect();
     let cpu: f64 = times.iter().sum();
-    let (_, wall) = cost::wall_time(&times, cores);
+    // On the cores that get a job: fewer than the machine's for fewer jobs.
+    let (workers, wall) = cost::wall_time(&times, cores);
     let targeted = left.iter().filter(|(s, _)| !s.targets.is_empty()).count();
     let about = if targeted > 0 { "at most" } else { "about" };
     writeln!(
         std::io::stdout(),
-        "left to run: {jobs}, {} collisions, {about} {} of CPU time ({} on {cores} cores) at {at} \
+        "left to run: {jobs}, {} collisions, {about} {} of CPU time ({} on {}) at {at} \
          collisions/s measured on {source}",
         fmt_count(work),
         fmt_duration(cpu),
         fmt_duration(wall),
+        plural(workers as u64, "core"),
     )?;
     if targeted > 0 {
         writeln!(

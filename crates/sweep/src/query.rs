@@ -485,9 +485,14 @@ impl Output<'_> {
     fn csv(&self) -> String {
         let mut out = csv_line(&self.columns());
         out.push('\n');
+        // An engine-chosen value (`auto`) is an empty cell, as in `sweep export`.
+        let cell = |p: &Param| match p {
+            Param::Auto => String::new(),
+            p => p.show(),
+        };
         for row in self.rows {
-            let mut cells: Vec<String> = row.key.iter().map(Param::show).collect();
-            cells.push(row.x.show());
+            let mut cells: Vec<String> = row.key.iter().map(cell).collect();
+            cells.push(cell(&row.x));
             cells.push(csv_num(row.mean));
             cells.push(csv_num(row.stderr));
             cells.push(row.replicas.to_string());
