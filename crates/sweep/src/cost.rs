@@ -24,13 +24,18 @@ const CALIBRATION_CPP: f64 = 100.0;
 pub struct Speed {
     /// Collisions per wall second of one worker.
     pub collisions_per_s: f64,
-    /// Where it was measured, e.g. `measured on 8 done jobs`.
+    /// What it was measured on, e.g. `a 0.2 s calibration run`.
     pub source: String,
 }
 
 /// Total collisions of `row`'s current state, from its progress and scene.
 pub fn collisions_done(row: &JobRow, scene: &Scene) -> f64 {
     row.progress * scene.n as f64 / 2.0
+}
+
+/// Collisions `row` has left to its end (its `collisions`; a target may end it earlier).
+pub fn collisions_left(row: &JobRow, scene: &Scene) -> f64 {
+    (scene.collisions - row.progress).max(0.0) * scene.n as f64 / 2.0
 }
 
 /// The speeds of the store's done jobs by density and size: the speed changes tenfold from
@@ -110,7 +115,7 @@ pub fn calibrate(scene: &Scene) -> Option<Speed> {
     let wall = start.elapsed().as_secs_f64();
     (wall > 0.0).then(|| Speed {
         collisions_per_s: engine.collisions() as f64 / wall,
-        source: format!("measured on a {} calibration run", fmt_duration(wall)),
+        source: format!("a {} calibration run", fmt_duration(wall)),
     })
 }
 

@@ -336,7 +336,7 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
         .filter(|row| matches!(row.state, JobState::Pending | JobState::Running))
         .filter_map(|row| {
             let scene = parse_stored(&row.scene).ok()?;
-            let remaining = (scene.collisions - row.progress).max(0.0) * scene.n as f64 / 2.0;
+            let remaining = cost::collisions_left(row, &scene);
             Some((scene, remaining))
         })
         .collect();
@@ -395,7 +395,7 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
     });
     let calibration_text = match calibrated.as_slice() {
         [] => None,
-        [(_, one)] => Some(one.source.replace("measured on ", "")),
+        [(_, one)] => Some(one.source.clone()),
         many => Some(format!("{} calibration runs, one per φ", many.len())),
     };
     let source = [done_text, calibration_text]

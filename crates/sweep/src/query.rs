@@ -234,7 +234,7 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
     let measured_jobs = measured.len();
     let points: Vec<Point> = measured
         .into_iter()
-        .filter(|p| filters.iter().all(|(k, v)| p.params.get(k) == Some(v)))
+        .filter(|p| selected(filters.as_slice(), &p.params))
         .collect();
     let of_sweep = args
         .sweep
@@ -325,7 +325,7 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
     let left_out = if done_jobs == 0 {
         None
     } else {
-        left_out(&store, args.sweep.as_deref(), &filters, &mut repeats)?
+        left_out(&store, args.sweep.as_deref(), &filters, repeats)?
     };
     Ok(Collected {
         by,
@@ -337,21 +337,25 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
     })
 }
 
+/// Whether a job of these parameters matches every `--where`.
+fn selected(filters: &[(String, Param)], params: &BTreeMap<String, Param>) -> bool {
+    filters.iter().all(|(k, v)| params.get(k) == Some(v))
+}
+
 /// What a query's rows do not show, for a note: the jobs not done (that `--where` selects),
 /// and the jobs counted once with another's run.
 fn left_out(
     store: &Store,
     sweep: Option<&str>,
     filters: &[(String, Param)],
-    repeats: &mut [JobId],
+    mut repeats: Vec<JobId>,
 ) -> Result<Option<String>> {
     let (mut failed, mut waiting) = (0u64, 0u64);
     for job in store.jobs(sweep)? {
         let Ok(scene) = parse_stored(&job.scene) else {
             continue;
         };
-        let p = params(&scene);
-        if !filters.iter().all(|(k, v)| p.get(k) == Some(v)) {
+        if !selected(filters, &params(&scene)) {
             continue;
         }
         match job.state {

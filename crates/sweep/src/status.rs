@@ -128,35 +128,50 @@ fn job_name(row: &JobRow) -> String {
     }
 }
 
+/// A job left, for the ETA.
+struct Left {
+    /// Running under a live process (it holds a worker).
+    running: bool,
+    /// Collisions it has left.
+    collisions: f64,
+    /// Its speed: its own pace so far, else that of the done jobs of its density.
+    speed: Option<f64>,
+    /// It has targets, and may end before its collisions.
+    targeted: bool,
+}
+
 /// The throughput and ETA lines; `gone`: the running jobs whose process is gone (they count
 /// as left, not as running).
 fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
     let measured = cost::Measured::from_done(jobs);
     let is_gone = |row: &JobRow| gone.iter().any(|(id, _)| *id == row.id);
-    // The jobs left, the running ones first (they hold the workers), each with the
-    // collisions it has left and its speed if known; and the pace of every job measured.
-    let mut left: Vec<(bool, f64, Option<f64>, bool)> = Vec::new();
+    // The jobs left, the running ones first (they hold the workers); and the pace of every
+    // job measured.
+    let mut left: Vec<Left> = Vec::new();
     let (mut all_collisions, mut all_wall) = (0.0, 0.0);
     for row in jobs {
         let Ok(scene) = parse_stored(&row.scene) else {
             continue;
         };
+        let own = cost::own_speed(row, &scene);
         // Every job's work so far (a failed job's too: it ran on this machine).
-        if cost::own_speed(row, &scene).is_some() {
+        if own.is_some() {
             all_collisions += cost::collisions_done(row, &scene);
             all_wall += row.wall_s;
         }
         if matches!(row.state, JobState::Pending | JobState::Running) {
-            let remaining = (scene.collisions - row.progress).max(0.0) * scene.n as f64 / 2.0;
-            let speed = cost::own_speed(row, &scene).or_else(|| measured.speed(&scene));
-            let running = row.state == JobState::Running && !is_gone(row);
-            left.push((running, remaining, speed, !scene.targets.is_empty()));
+            left.push(Left {
+                running: row.state == JobState::Running && !is_gone(row),
+                collisions: cost::collisions_left(row, &scene),
+                speed: own.or_else(|| measured.speed(&scene)),
+                targeted: !scene.targets.is_empty(),
+            });
         }
     }
     // (A stable sort: within each group, the order of the jobs.)
-    left.sort_by_key(|(running, ..)| !running);
+    left.sort_by_key(|j| !j.running);
     let overall = (all_wall > 0.0).then(|| all_collisions / all_wall);
-    let running = left.iter().filter(|j| j.0).count();
+    let running = left.iter().filter(|j| j.running).count();
     let mut out = String::new();
     if let Some(rate) = overall {
         let source = if measured.jobs() > 0 {
@@ -173,7 +188,7 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
         out.push_str("nothing left to run\n");
         return out;
     }
-    let collisions: f64 = left.iter().map(|j| j.1).sum();
+    let collisions: f64 = left.iter().map(|j| j.collisions).sum();
     let left_text = format!(
         "left: {}, {} collisions",
         plural(left.len() as u64, "job"),
@@ -187,10 +202,10 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
     };
     let times: Vec<f64> = left
         .iter()
-        .map(|(_, c, speed, _)| c / speed.unwrap_or(fallback))
+        .map(|j| j.collisions / j.speed.unwrap_or(fallback))
         .collect();
-    let guessed = left.iter().filter(|j| j.2.is_none()).count();
-    let targeted = left.iter().filter(|j| j.3).count();
+    let guessed = left.iter().filter(|j| j.speed.is_none()).count();
+    let targeted = left.iter().filter(|j| j.targeted).count();
     let about = if targeted > 0 { "at most" } else { "about" };
     if running > 0 {
         // While jobs run, on as many workers.
