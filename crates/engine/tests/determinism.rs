@@ -26,6 +26,38 @@ fn same_scene_same_numbers() {
     assert_ne!(a.stats, c.stats);
 }
 
+/// `sweep run` stops the engine at a collision count about every second to report progress:
+/// such stops, at any count and as often as every few collisions, change nothing.
+#[test]
+fn stops_at_collision_counts_change_nothing() {
+    for frame in [CellFrame::Auto, CellFrame::Comoving] {
+        let s = scene_under_test();
+        let mut ea = Engine::new_with_frame(&s, frame).unwrap();
+        ea.run().unwrap();
+        let a = ea.report();
+
+        let mut eb = Engine::new_with_frame(&s, frame).unwrap();
+        let (mut stops, mut stretch) = (0u64, 7u64);
+        loop {
+            let limit = eb.collisions() + stretch;
+            match eb.advance_to(limit).unwrap() {
+                Status::Finished => break,
+                Status::Limit => {
+                    assert_eq!(eb.collisions(), limit);
+                    stops += 1;
+                    // Stretches of varied length, through the synchronisation points.
+                    stretch = stretch * 13 % 2003 + 1;
+                }
+                Status::Paused => {}
+            }
+        }
+        assert!(stops > 50, "{frame:?}: only {stops} stops");
+        assert_eq!(a, eb.report(), "{frame:?}: a run with stops differs");
+        assert_eq!(ea.positions(), eb.positions());
+        assert_eq!(ea.spins(), eb.spins());
+    }
+}
+
 #[test]
 fn restored_snapshot_continues_bit_identically() {
     // Cells fixed in the box (the default for this small box) and cells moving with the flow.

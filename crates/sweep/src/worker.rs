@@ -1,14 +1,16 @@
 //! A worker thread of `sweep run`: runs the jobs the coordinator hands it, one at a time, and
 //! reports everything as a [`Msg`] to the coordinator, which alone touches the store.
 //!
-//! A job is a loop of `Engine::advance`, which returns at every synchronisation point (every
-//! 100 collisions per particle). There, and only there, the worker records one series row
-//! per observable (indexed by the synchronisation point, so resumed runs write the same
-//! rows), reports progress, obeys its [`Control`] (suspend: checkpoint and stop; abandon:
-//! stop) and, when `checkpoint_every` has passed since the last one, sends a checkpoint: the
-//! engine snapshot with the statistics and series rows up to that instant. Because snapshots
-//! are taken only at synchronisation points, a resumed job repeats the uninterrupted one bit
-//! for bit.
+//! A job is a loop of `Engine::advance_to`, which returns at every synchronisation point
+//! (every 100 collisions per particle) and, between them, after about a second's worth of
+//! collisions (a stop that changes nothing in the engine's state), where the worker reports
+//! progress and obeys an abandonment. At a synchronisation point, and only there, the worker
+//! records one series row per observable (indexed by the synchronisation point, so resumed
+//! runs write the same rows), reports progress, obeys its [`Control`] (suspend: checkpoint and
+//! stop; abandon: stop) and, when `checkpoint_every` has passed since the last one, sends a
+//! checkpoint: the engine snapshot with the statistics and series rows up to that instant.
+//! Because snapshots are taken only at synchronisation points, a resumed job repeats the
+//! uninterrupted one bit for bit.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicU8, Ordering};
@@ -22,7 +24,8 @@ use granular_store::{Curve, JobId, Scalar, SeriesPoint};
 
 use crate::outcome;
 
-/// What the coordinator asks of a running job; read at every synchronisation point.
+/// What the coordinator asks of a running job: a suspension is read at every
+/// synchronisation point, an abandonment also at every progress report between them.
 #[derive(Debug, Default)]
 pub struct Control(AtomicU8);
 
@@ -38,7 +41,7 @@ impl Control {
             .compare_exchange(GO_ON, SUSPEND, Ordering::SeqCst, Ordering::SeqCst);
     }
 
-    /// Stop at the next synchronisation point without saving: the job is no longer ours.
+    /// Stop at the next progress report without saving: the job is no longer ours.
     pub fn abandon(&self) {
         self.0.store(ABANDON, Ordering::SeqCst);
     }
@@ -107,7 +110,7 @@ pub enum Msg {
         job: JobId,
         reason: String,
     },
-    /// At a synchronisation point.
+    /// At a synchronisation point, and about every [`REPORT_EVERY`] between them.
     Progress {
         slot: usize,
         job: JobId,
@@ -138,6 +141,21 @@ pub enum Msg {
     /// Ctrl-C or SIGTERM.
     Interrupt,
 }
+
+/// Wall time between progress reports of a running job. Synchronisation points come every
+/// 100 collisions per particle, minutes apart at N = 10^6; the bars and `sweep status` would
+/// otherwise stand still that long.
+pub const REPORT_EVERY: Duration = Duration::from_secs(1);
+
+/// The collisions to run before the next progress report, from those of the last stretch and
+/// the time it took: about [`REPORT_EVERY`], changing by at most 4× from one to the next.
+fn next_stretch(last: u64, took: Duration) -> u64 {
+    let factor = (REPORT_EVERY.as_secs_f64() / took.as_secs_f64()).clamp(0.25, 4.0);
+    ((last as f64 * factor) as u64).clamp(MIN_STRETCH, 1 << 40)
+}
+
+/// The first stretch, and the shortest.
+const MIN_STRETCH: u64 = 10_000;
 
 /// Starts worker `slot`: it runs each order it receives until the coordinator drops the
 /// sending end.
@@ -216,8 +234,11 @@ fn run_job(slot: usize, order: Order, tx: &Sender<Msg>) {
     let wall = || wall_base + start.elapsed().as_secs_f64();
     let mut series = Vec::new();
     let mut last_save = Instant::now();
+    let mut stretch = MIN_STRETCH;
+    let mut since = Instant::now();
     loop {
-        match engine.advance() {
+        let limit = engine.collisions().saturating_add(stretch);
+        match engine.advance_to(limit) {
             Err(e) => {
                 let error = format!(
                     "{e} (at {:.0} collisions per particle)",
@@ -244,9 +265,23 @@ fn run_job(slot: usize, order: Order, tx: &Sender<Msg>) {
                 });
                 return;
             }
-            // Only `advance_to` stops at a collision limit; `advance` does not.
-            Ok(Status::Limit) => {}
+            Ok(Status::Limit) => {
+                stretch = next_stretch(stretch, since.elapsed());
+                since = Instant::now();
+                send(Msg::Progress {
+                    slot,
+                    job,
+                    cpp: engine.collisions_per_particle(),
+                    wall_s: wall(),
+                });
+                if control.get() == ABANDON {
+                    send(Msg::Abandoned { slot, job });
+                    return;
+                }
+            }
             Ok(Status::Paused) => {
+                // A stretch cut short by the synchronisation point: timed from here again.
+                since = Instant::now();
                 let wall_s = wall();
                 let cpp = engine.collisions_per_particle();
                 // The engine counts the synchronisation it has just made.
@@ -299,4 +334,23 @@ fn run_job(slot: usize, order: Order, tx: &Sender<Msg>) {
 /// Synchronisation points passed, as a series index.
 fn sync_index(engine: &Engine) -> u32 {
     u32::try_from(engine.counters().syncs).unwrap_or(u32::MAX)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stretches_aim_at_one_report_a_second() {
+        let s = Duration::from_secs_f64;
+        // A stretch that took half a second doubles; one of 2 s halves; 1 s stays.
+        assert_eq!(next_stretch(1_000_000, s(0.5)), 2_000_000);
+        assert_eq!(next_stretch(1_000_000, s(2.0)), 500_000);
+        assert_eq!(next_stretch(1_000_000, s(1.0)), 1_000_000);
+        // At most 4× either way, however fast or slow (a stretch timed at zero included).
+        assert_eq!(next_stretch(1_000_000, Duration::ZERO), 4_000_000);
+        assert_eq!(next_stretch(1_000_000, s(100.0)), 250_000);
+        // Never below the first stretch.
+        assert_eq!(next_stretch(MIN_STRETCH, s(100.0)), MIN_STRETCH);
+    }
 }
