@@ -397,9 +397,15 @@ mod interrupt {
             .filter(|l| l.ends_with(" and released"))
             .count();
         assert!(released >= 1, "{first}");
+        // The jobs that finished before the signal are counted too (the store was new).
+        let done = util::jobs(&store)
+            .iter()
+            .filter(|j| j.state == JobState::Done)
+            .count();
         assert!(
             first.stdout.ends_with(&format!(
-                "stopped: {released} job{} checkpointed and released; `sweep run` resumes them\n",
+                "stopped: {done} done, 0 failed in this run; {released} job{} checkpointed and \
+                 released; `sweep run` resumes them\n",
                 if released == 1 { "" } else { "s" }
             )),
             "{first}"

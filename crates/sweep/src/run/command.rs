@@ -141,9 +141,12 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         End::ForceQuit => Ok(ExitCode::from(130)),
         End::Interrupted => {
             c.join_workers();
-            let released = plural(c.tally.released, "job");
+            let t = &c.tally;
+            let released = plural(t.released, "job");
             c.progress.line(&format!(
-                "stopped: {released} checkpointed and released; `sweep run` resumes them"
+                "stopped: {} done, {} failed in this run; {released} checkpointed and \
+                 released; `sweep run` resumes them",
+                t.done, t.failed
             ));
             Ok(ExitCode::SUCCESS)
         }
