@@ -23,6 +23,10 @@ use crate::table::Table;
 /// Failed jobs listed by name; the rest are counted.
 const FAILED_SHOWN: usize = 10;
 
+/// Seconds without a heartbeat after which a running job is said to be silent (its process
+/// heartbeats every second).
+const SILENT_AFTER: f64 = 15.0;
+
 /// `sweep status`.
 pub fn run(args: &StatusArgs) -> Result<ExitCode> {
     let store = db::open_existing(&args.db.db)?;
@@ -70,7 +74,17 @@ pub fn run(args: &StatusArgs) -> Result<ExitCode> {
         let total = parse_stored(&row.scene).map_or("?".into(), |s| format!("{:.0}", s.collisions));
         let heard = fmt_duration(now - row.heartbeat.unwrap_or(now));
         let worker = row.worker.as_deref().unwrap_or("?");
+        let silent = now - row.heartbeat.unwrap_or(now);
         match gone.iter().find(|(id, _)| *id == row.id) {
+            // Heartbeats come every second; a silence of several is a process stopped or
+            // stalled (a store lock held by another program waits up to 10 s).
+            None if silent > SILENT_AFTER => out.push_str(&format!(
+                "running: {}: {:.0}/{total} collisions per particle, worker {worker}, silent for \
+                 {heard} (stopped? `sweep run` takes a job over once silent for {:.0} s)\n",
+                job_name(row),
+                row.progress,
+                DEFAULT_STALE_AFTER,
+            )),
             None => out.push_str(&format!(
                 "running: {}: {:.0}/{total} collisions per particle, worker {worker}, heartbeat {heard} ago\n",
                 job_name(row),

@@ -545,6 +545,41 @@ left: 3 jobs, 6.00e4 collisions (no speed measured yet: run `sweep run`)
         );
     }
 
+    /// A running job silent for longer than its heartbeats allow, but not yet stale, is said
+    /// to be so, with when `sweep run` would take it over.
+    #[test]
+    fn status_says_when_a_running_job_has_fallen_silent() {
+        let dir = Dir::new("status-silent");
+        dir.write("a.json", &grid("a", 100, 400, "0.1", 1));
+        dir.ok(&["plan", "a.json"]);
+        let now = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_secs_f64();
+        let set = |ago: f64| {
+            dir.raw()
+                .execute(
+                    "UPDATE jobs SET state = 'running', worker = 'w', heartbeat = ?1, \
+                     started_at = ?1, progress = 300, wall_s = 2",
+                    [now - ago],
+                )
+                .unwrap();
+        };
+        set(30.0);
+        let run = dir.ok(&["status"]);
+        assert!(
+            run.stdout.contains(
+                "300/400 collisions per particle, worker w, silent for 30 s (stopped? \
+                 `sweep run` takes a job over once silent for 60 s)"
+            ),
+            "{run}"
+        );
+        set(2.0);
+        let run = dir.ok(&["status"]);
+        assert!(run.stdout.contains("worker w, heartbeat 2"), "{run}");
+        assert!(!run.stdout.contains("silent"), "{run}");
+    }
+
     #[test]
     fn export_lists_every_job_with_its_results() {
         let dir = Dir::new("export");
