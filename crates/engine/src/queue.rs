@@ -18,6 +18,23 @@
 
 const NONE: u32 = u32::MAX;
 
+/// A sphere's node in the calendar's lists: its key with its links, in one 16-byte record, so
+/// that they share a cache line.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(16))]
+struct Node {
+    key: f64,
+    next: u32,
+    prev: u32,
+}
+
+/// A node not linked, with no key.
+const LOOSE: Node = Node {
+    key: 0.0,
+    next: NONE,
+    prev: NONE,
+};
+
 #[inline(always)]
 fn less(a: (f64, u32), b: (f64, u32)) -> bool {
     a.0 < b.0 || (a.0 == b.0 && a.1 < b.1)
@@ -25,15 +42,19 @@ fn less(a: (f64, u32), b: (f64, u32)) -> bool {
 
 /// Event calendar keyed by sphere.
 ///
-/// The lists are doubly linked through `next` and `prev` over `n + nb + 2` nodes: the spheres
-/// `0..n`, a header node per bucket (`n + b`), one for the overflow list (`n + nb`), and a
-/// sentinel (`n + nb + 1`) that takes the writes meant for "no node", so that linking and
-/// unlinking never branch on whether a neighbour exists.
+/// The lists are doubly linked through the nodes of the spheres `0..n`, and a sentinel node
+/// `n` takes the writes meant for "no node". A list's first sphere is in `first` (a header
+/// per bucket, `b`, one for the overflow list, `nb`, and a spare, `nb + 1`, that takes the
+/// writes meant for no header); the `prev` of a list's first sphere names its header as
+/// `n + 1 + b`. So linking and unlinking never branch on whether a neighbour exists, and the
+/// headers take 4 bytes each (their lines hold 16 buckets: a key lands anywhere in a round,
+/// and beyond the first-level cache the headers' lines are what placements touch).
 #[derive(Clone, Debug, Default)]
 pub struct EventQueue {
-    key: Vec<f64>,
-    next: Vec<u32>,
-    prev: Vec<u32>,
+    /// The spheres' nodes, and the sentinel.
+    node: Vec<Node>,
+    /// The first sphere of each list (or `NONE`): the buckets', the overflow list's, a spare.
+    first: Vec<u32>,
     /// Spheres `n` and buckets `nb`.
     n: usize,
     nb: usize,
@@ -89,15 +110,18 @@ impl EventQueue {
     /// Builds the calendar from the key of every sphere `0..n`, at time `now` (keys are times:
     /// `+0.0` or later, see [`EventQueue::update`]).
     pub fn build(&mut self, keys: impl Iterator<Item = f64>, now: f64) {
-        self.key.clear();
-        self.key.extend(keys);
+        self.node.clear();
+        self.node.extend(keys.map(|key| Node { key, ..LOOSE }));
         debug_assert!(
-            self.key.iter().all(|k| k.is_sign_positive() || k.is_nan()),
+            self.node
+                .iter()
+                .all(|x| x.key.is_sign_positive() || x.key.is_nan()),
             "a negative key"
         );
-        let n = self.key.len();
+        let n = self.node.len();
+        self.n = n;
         let (mut sum, mut count) = (0.0, 0usize);
-        for &k in &self.key {
+        for k in self.node.iter().map(|x| x.key) {
             if k.is_finite() {
                 sum += k - now;
                 count += 1;
@@ -132,9 +156,8 @@ impl EventQueue {
 
     /// Lays every key out again over buckets of `width` starting at `t0`.
     fn rebuild_with(&mut self, width: f64, t0: f64) {
-        let n = self.key.len();
+        let n = self.n;
         let nb = n.next_power_of_two().max(16);
-        self.n = n;
         self.nb = nb;
         // Buckets narrower than a few units in the last place of the times cannot tell keys
         // apart, and below ~10^-308 the inverse width would be infinite (and a bucket NaN);
@@ -153,10 +176,12 @@ impl EventQueue {
         self.moved = 0;
         self.ahead_bucket = 0;
         self.ahead_node = NONE;
-        self.next.clear();
-        self.next.resize(n + nb + 2, NONE);
-        self.prev.clear();
-        self.prev.resize(n + nb + 2, NONE);
+        self.node.truncate(n);
+        // (Exact: a doubling here would hold 16 bytes per sphere for nothing.)
+        self.node.reserve_exact(1);
+        self.node.push(LOOSE);
+        self.first.clear();
+        self.first.resize(nb + 2, NONE);
         for i in 0..n as u32 {
             self.place(i);
         }
@@ -197,22 +222,22 @@ impl EventQueue {
         }
     }
 
-    /// The header node of list `b` (`b = nb`: the overflow list).
-    #[inline(always)]
-    fn header(&self, b: usize) -> usize {
-        self.n + b
-    }
-
     /// The node a link to `p` writes: `p`, or the sentinel for `NONE`.
     #[inline(always)]
     fn slot(&self, p: u32) -> usize {
-        (p as usize).min(self.n + self.nb + 1)
+        (p as usize).min(self.n)
+    }
+
+    /// The `prev` of the first sphere of list `h`.
+    #[inline(always)]
+    fn tag(&self, h: usize) -> u32 {
+        (self.n + 1 + h) as u32
     }
 
     /// Puts sphere i where its key belongs: keys at or before the current bucket join it.
     #[inline]
     fn place(&mut self, i: u32) {
-        let t = self.key[i as usize];
+        let t = self.node[i as usize].key;
         let b = self.bucket(t).max(self.cur);
         if b == self.cur {
             if let Some(m) = self.min {
@@ -222,15 +247,17 @@ impl EventQueue {
             }
         }
         let hdr = self.header_of(b);
-        let h = self.next[hdr];
-        self.next[i as usize] = h;
-        self.prev[i as usize] = hdr as u32;
+        let h = self.first[hdr];
+        let tag = self.tag(hdr);
+        let x = &mut self.node[i as usize];
+        x.next = h;
+        x.prev = tag;
         let s = self.slot(h);
-        self.prev[s] = i;
-        self.next[hdr] = i;
+        self.node[s].prev = i;
+        self.first[hdr] = i;
     }
 
-    /// The header node of the list that holds bucket `b` (at or after the current one).
+    /// The header of the list that holds bucket `b` (at or after the current one).
     #[inline(always)]
     fn header_of(&self, b: usize) -> usize {
         // The first bucket whose keys wait in the overflow list.
@@ -239,7 +266,11 @@ impl EventQueue {
         } else {
             (self.cur | self.mask) + 1
         };
-        self.header(if b < end { b & self.mask } else { self.nb })
+        if b < end {
+            b & self.mask
+        } else {
+            self.nb
+        }
     }
 
     /// The memory that placing a key `t` will read first (the header of its list), asked
@@ -248,7 +279,7 @@ impl EventQueue {
     #[inline(always)]
     pub fn prefetch_key(&self, t: f64) {
         // (Before the calendar is built there is nothing to ask for.)
-        if let Some(h) = self.next.get(self.header_of(self.bucket(t).max(self.cur))) {
+        if let Some(h) = self.first.get(self.header_of(self.bucket(t).max(self.cur))) {
             crate::hint::prefetch(h);
         }
     }
@@ -256,10 +287,23 @@ impl EventQueue {
     /// Takes sphere i out of its bucket or overflow list.
     #[inline]
     fn unlink(&mut self, i: u32) {
-        let (p, nx) = (self.prev[i as usize], self.next[i as usize]);
-        self.next[p as usize] = nx;
+        let Node {
+            prev: p, next: nx, ..
+        } = self.node[i as usize];
+        // `p` is a sphere, or names a header: the other write goes to the sentinel or the
+        // spare header (selects: whether a sphere is first in its list is a coin toss).
+        use std::hint::select_unpredictable as select;
+        let to_header = p > self.n as u32;
+        let sphere = select(to_header, self.n, p as usize);
+        let header = select(
+            to_header,
+            (p as usize).wrapping_sub(self.n + 1),
+            self.nb + 1,
+        );
+        self.node[sphere].next = nx;
+        self.first[header] = nx;
         let s = self.slot(nx);
-        self.prev[s] = p;
+        self.node[s].prev = p;
     }
 
     /// The earliest `(time, sphere)`; `(∞, _)` when no key is finite. Always inlined: once
@@ -270,7 +314,7 @@ impl EventQueue {
             if let Some(m) = self.min {
                 return m;
             }
-            let mut p = self.next[self.header(self.cur & self.mask)];
+            let mut p = self.first[self.cur & self.mask];
             if p == NONE {
                 if !self.advance_bucket() {
                     return (f64::INFINITY, 0);
@@ -284,14 +328,14 @@ impl EventQueue {
             // two random keys is earlier is a coin toss for a branch; on the `f64`s the
             // compiler made one).
             let order = |k: u64, p: u32| (u128::from(k) << 32) | u128::from(p);
-            let mut best = (self.key[p as usize].to_bits(), p);
+            let mut best = (self.node[p as usize].key.to_bits(), p);
             let mut count = 0u32;
             while p != NONE {
-                let kp = self.key[p as usize].to_bits();
+                let kp = self.node[p as usize].key.to_bits();
                 let earlier = order(kp, p) < order(best.0, best.1);
                 best = std::hint::select_unpredictable(earlier, (kp, p), best);
                 count += 1;
-                p = self.next[p as usize];
+                p = self.node[p as usize].next;
             }
             // Counted once per bucket, without a branch.
             self.moved += count * u32::from(self.fresh);
@@ -331,7 +375,10 @@ impl EventQueue {
     /// bucket goes back to where this run of empty buckets began, so that keys set next (at
     /// the present time) find buckets of their own.
     fn restart_at_earliest(&mut self) -> bool {
-        let t_min = self.key.iter().copied().fold(f64::INFINITY, f64::min);
+        let t_min = self.node[..self.n]
+            .iter()
+            .map(|x| x.key)
+            .fold(f64::INFINITY, f64::min);
         if !t_min.is_finite() {
             // Every key is `∞` and waits in the overflow list: the lists are empty.
             self.cur = self.last_event_bucket();
@@ -357,14 +404,15 @@ impl EventQueue {
     /// one go to their lists, the others back to the overflow list. A key that goes to a list
     /// starts the count of empty buckets again (it lies ahead, within a round).
     fn lay_out_overflow(&mut self) {
-        let over = self.header(self.nb);
-        let mut p = self.next[over];
-        self.next[over] = NONE;
+        let over = self.nb;
+        let mut p = self.first[over];
+        self.first[over] = NONE;
+        let tag = self.tag(over);
         let mut listed = false;
         while p != NONE {
-            let nx = self.next[p as usize];
+            let nx = self.node[p as usize].next;
             self.place(p);
-            listed |= self.prev[p as usize] != over as u32;
+            listed |= self.node[p as usize].prev != tag;
             p = nx;
         }
         if listed {
@@ -389,14 +437,14 @@ impl EventQueue {
         let out = (self.ahead_bucket < first) | (self.ahead_bucket > last);
         let bucket = select(out, first, self.ahead_bucket);
         let from = select(out, NONE, self.ahead_node);
-        let slot = select(from == NONE, self.header(bucket & self.mask), from as usize);
-        let node = self.next[slot];
+        let after = self.node[self.slot(from)].next;
+        let node = select(from == NONE, self.first[bucket & self.mask], after);
         // Past the end of a list, on to the next bucket's first node (from the last bucket,
         // back to the first one's); an empty one there is skipped at the next call. That
         // first node is read either way.
         let end = node == NONE;
         let following = select(bucket < last, bucket + 1, first);
-        let next_first = self.next[self.header(following & self.mask)];
+        let next_first = self.first[following & self.mask];
         let node = select(end, next_first, node);
         self.ahead_bucket = select(end, following, bucket);
         self.ahead_node = node;
@@ -406,10 +454,7 @@ impl EventQueue {
     /// The memory of sphere `i`'s key and links, asked for early ([`EventQueue::ahead`]).
     #[inline(always)]
     pub fn prefetch(&self, i: u32) {
-        let i = i as usize;
-        crate::hint::prefetch(&self.key[i]);
-        crate::hint::prefetch(&self.next[i]);
-        crate::hint::prefetch(&self.prev[i]);
+        crate::hint::prefetch(&self.node[i as usize]);
     }
 
     /// Sets the key of sphere `i`: a time, not negative (`+0.0` at the earliest; `∞` for no
@@ -426,28 +471,28 @@ impl EventQueue {
             }
         }
         self.unlink(i);
-        self.key[i as usize] = t;
+        self.node[i as usize].key = t;
         self.place(i);
     }
 
     /// The key of sphere `i`.
     pub fn key(&self, i: u32) -> f64 {
-        self.key[i as usize]
+        self.node[i as usize].key
     }
 
     /// Number of spheres queued.
     pub fn len(&self) -> usize {
-        self.key.len()
+        self.n
     }
 
     /// True when empty.
     pub fn is_empty(&self) -> bool {
-        self.key.is_empty()
+        self.n == 0
     }
 
     /// Bytes held.
     pub fn memory_bytes(&self) -> usize {
-        8 * self.key.capacity() + 4 * (self.next.capacity() + self.prev.capacity())
+        std::mem::size_of::<Node>() * self.node.capacity() + 4 * self.first.capacity()
     }
 }
 
@@ -684,10 +729,10 @@ mod tests {
                     reference.update(i, t);
                 }
                 let mut current = 0;
-                let mut p = cal.next[cal.header(cal.cur & cal.mask)];
+                let mut p = cal.first[cal.cur & cal.mask];
                 while p != NONE {
                     current += 1;
-                    p = cal.next[p as usize];
+                    p = cal.node[p as usize].next;
                 }
                 assert!(
                     current <= n / 2,
