@@ -93,7 +93,10 @@ pub fn stats_json(r: &Report) -> Value {
 
 /// Runs the scene and prints its JSON report.
 pub fn run(a: &SimArgs) -> Result<()> {
-    let scene = scene_of(a)?;
+    let mut scene = scene_of(a)?;
+    // The observables echoed as a stored job spells them (the default set named, a target's
+    // observable added): the same set the engine measures.
+    crate::scene::canonicalise(&mut scene);
     let start = Instant::now();
     let mut engine = Engine::new(&scene).map_err(UsageError::scene)?;
     // The error-against-run-time series: every estimate at every synchronisation point.

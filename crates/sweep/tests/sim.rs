@@ -83,6 +83,23 @@ fn prints_the_documented_json_and_repeats_itself() {
         );
     }
     assert_eq!(v["scene"]["mu"], 0.1);
+    // The scene echoes the set it measured, the default one spelled out.
+    let echoed: Vec<&str> = v["scene"]["observables"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o.as_str().unwrap())
+        .collect();
+    let mut measured: Vec<&str> = v["stats"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .map(|k| k.as_str())
+        .collect();
+    measured.sort();
+    let mut sorted = echoed.clone();
+    sorted.sort();
+    assert_eq!(sorted, measured, "{}", v["scene"]);
     let (_, again, _) = sim(SMALL);
     assert_eq!(
         without_wall(v),
@@ -164,6 +181,8 @@ fn every_scene_field_has_a_flag_whose_default_is_the_engines() {
     let mut engine = granular_engine::Scene::new(1000, 0.01, 0.9, 0.0, f64::INFINITY);
     engine.collisions = 20.0;
     engine.discard = 5.0;
+    // Echoed with its default observables spelled out, as a stored job's scene.
+    engine.observables = granular_engine::Observable::DEFAULT.to_vec();
     let engine = serde_json::to_value(&engine).unwrap();
     assert_eq!(ran, engine);
     for (flag, field, value) in [
