@@ -512,26 +512,41 @@ left: 3 jobs, 6.00e4 collisions (no speed measured yet: run `sweep run`)
         );
     }
 
-    /// A running job whose worker stopped sending heartbeats (a process killed) is reported
-    /// as gone, and the work left counts what `sweep run` will redo: all of it without a
-    /// checkpoint, not the progress the worker last reported.
+    /// A running job is told by how long its worker has been silent: heartbeats come every
+    /// second; after 15 s it is said to be silent, with when `sweep run` would take it over;
+    /// after 60 s (a process killed) it is gone, and the work left counts what `sweep run`
+    /// will redo: all of it without a checkpoint, not the progress the worker last reported.
     #[test]
-    fn status_counts_the_work_of_a_job_whose_worker_is_gone() {
-        let dir = Dir::new("status-gone");
+    fn status_tells_a_running_job_by_how_long_its_worker_has_been_silent() {
+        let dir = Dir::new("status-silent");
         dir.write("a.json", &grid("a", 100, 400, "0.1", 1));
         dir.ok(&["plan", "a.json"]);
         let now = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .unwrap()
             .as_secs_f64();
-        dir.raw()
-            .execute(
-                "UPDATE jobs SET state = 'running', worker = 'w', heartbeat = ?1, \
-                 started_at = ?1, progress = 300, wall_s = 2",
-                [now - 600.0],
-            )
-            .unwrap();
-        let run = dir.ok(&["status"]);
+        let status_after = |silent: f64| {
+            dir.raw()
+                .execute(
+                    "UPDATE jobs SET state = 'running', worker = 'w', heartbeat = ?1, \
+                     started_at = ?1, progress = 300, wall_s = 2",
+                    [now - silent],
+                )
+                .unwrap();
+            dir.ok(&["status"])
+        };
+        let run = status_after(2.0);
+        assert!(run.stdout.contains("worker w, heartbeat 2"), "{run}");
+        assert!(!run.stdout.contains("silent"), "{run}");
+        let run = status_after(30.0);
+        assert!(
+            run.stdout.contains(
+                "300/400 collisions per particle, worker w, silent for 30 s (stopped? \
+                 `sweep run` takes a job over once silent for 60 s)"
+            ),
+            "{run}"
+        );
+        let run = status_after(600.0);
         for part in [
             "worker w gone (last heartbeat 10 min",
             "at 300/400); `sweep run` takes it over from the start (no checkpoint)",
@@ -543,41 +558,6 @@ left: 3 jobs, 6.00e4 collisions (no speed measured yet: run `sweep run`)
             run.stdout.contains("left: 1 job, 2.00e4 collisions"),
             "{run}"
         );
-    }
-
-    /// A running job silent for longer than its heartbeats allow, but not yet stale, is said
-    /// to be so, with when `sweep run` would take it over.
-    #[test]
-    fn status_says_when_a_running_job_has_fallen_silent() {
-        let dir = Dir::new("status-silent");
-        dir.write("a.json", &grid("a", 100, 400, "0.1", 1));
-        dir.ok(&["plan", "a.json"]);
-        let now = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .unwrap()
-            .as_secs_f64();
-        let set = |ago: f64| {
-            dir.raw()
-                .execute(
-                    "UPDATE jobs SET state = 'running', worker = 'w', heartbeat = ?1, \
-                     started_at = ?1, progress = 300, wall_s = 2",
-                    [now - ago],
-                )
-                .unwrap();
-        };
-        set(30.0);
-        let run = dir.ok(&["status"]);
-        assert!(
-            run.stdout.contains(
-                "300/400 collisions per particle, worker w, silent for 30 s (stopped? \
-                 `sweep run` takes a job over once silent for 60 s)"
-            ),
-            "{run}"
-        );
-        set(2.0);
-        let run = dir.ok(&["status"]);
-        assert!(run.stdout.contains("worker w, heartbeat 2"), "{run}");
-        assert!(!run.stdout.contains("silent"), "{run}");
     }
 
     #[test]
