@@ -158,6 +158,8 @@ impl EventQueue {
     fn rebuild_with(&mut self, width: f64, t0: f64) {
         let n = self.n;
         let nb = n.next_power_of_two().max(16);
+        // The tags of the headers (`n + 1 + b`) stay below `NONE`.
+        debug_assert!(n + nb + 2 < NONE as usize, "{n} spheres");
         self.nb = nb;
         // Buckets narrower than a few units in the last place of the times cannot tell keys
         // apart, and below ~10^-308 the inverse width would be infinite (and a bucket NaN);

@@ -80,7 +80,8 @@ pub fn run(args: &StatusArgs) -> Result<ExitCode> {
             // stalled (a store lock held by another program waits up to 10 s).
             None if silent > SILENT_AFTER => out.push_str(&format!(
                 "running: {}: {:.0}/{total} collisions per particle, worker {worker}, silent for \
-                 {heard} (stopped? `sweep run` takes a job over once silent for {:.0} s)\n",
+                 {heard} (stopped? `sweep run` takes a job over once silent for {:.0} s by \
+                 default)\n",
                 job_name(row),
                 row.progress,
                 DEFAULT_STALE_AFTER,

@@ -280,8 +280,6 @@ fn run_job(slot: usize, order: Order, tx: &Sender<Msg>) {
                 }
             }
             Ok(Status::Paused) => {
-                // A stretch cut short by the synchronisation point: timed from here again.
-                since = Instant::now();
                 let wall_s = wall();
                 let cpp = engine.collisions_per_particle();
                 // The engine counts the synchronisation it has just made.
@@ -326,6 +324,9 @@ fn run_job(slot: usize, order: Order, tx: &Sender<Msg>) {
                     }
                     last_save = Instant::now();
                 }
+                // A stretch cut short by the synchronisation point: the next one is timed from
+                // here, after the series and any checkpoint.
+                since = Instant::now();
             }
         }
     }

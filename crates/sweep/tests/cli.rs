@@ -542,7 +542,7 @@ left: 3 jobs, 6.00e4 collisions (no speed measured yet: run `sweep run`)
         assert!(
             run.stdout.contains(
                 "300/400 collisions per particle, worker w, silent for 30 s (stopped? \
-                 `sweep run` takes a job over once silent for 60 s)"
+                 `sweep run` takes a job over once silent for 60 s by default)"
             ),
             "{run}"
         );

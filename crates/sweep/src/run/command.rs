@@ -14,7 +14,8 @@
 //! from their previous checkpoint) and exits 130.
 //!
 //! Even with `--workers 1` the job runs on a thread of its own: the coordinator must keep
-//! heartbeating while one `advance` of a large scene takes longer than `--stale-after`.
+//! heartbeating whatever the worker is busy with (restoring a large scene, encoding its
+//! checkpoint, a stretch of collisions).
 
 use std::process::ExitCode;
 use std::sync::mpsc;
@@ -143,10 +144,15 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
             c.join_workers();
             let t = &c.tally;
             let released = plural(t.released, "job");
+            // As at the end of a finished run: a job can also fail for good at a claim.
+            let failed = match c.store.status() {
+                Ok(s) => t.failed.max(s.counts.failed.saturating_sub(failed_before)),
+                Err(_) => t.failed,
+            };
             c.progress.line(&format!(
-                "stopped: {} done, {} failed in this run; {released} checkpointed and \
+                "stopped: {} done, {failed} failed in this run; {released} checkpointed and \
                  released; `sweep run` resumes them",
-                t.done, t.failed
+                t.done
             ));
             Ok(ExitCode::SUCCESS)
         }
