@@ -72,9 +72,9 @@ pub fn run(args: &StatusArgs) -> Result<ExitCode> {
     }
     for row in jobs.iter().filter(|j| j.state == JobState::Running) {
         let total = parse_stored(&row.scene).map_or("?".into(), |s| format!("{:.0}", s.collisions));
-        let heard = fmt_duration(now - row.heartbeat.unwrap_or(now));
-        let worker = row.worker.as_deref().unwrap_or("?");
         let silent = now - row.heartbeat.unwrap_or(now);
+        let heard = fmt_duration(silent);
+        let worker = row.worker.as_deref().unwrap_or("?");
         match gone.iter().find(|(id, _)| *id == row.id) {
             // Heartbeats come every second; a silence of several is a process stopped or
             // stalled (a store lock held by another program waits up to 10 s).

@@ -145,7 +145,7 @@ pub enum Msg {
 /// Wall time between progress reports of a running job. Synchronisation points come every
 /// 100 collisions per particle, minutes apart at N = 10^6; the bars and `sweep status` would
 /// otherwise stand still that long.
-pub const REPORT_EVERY: Duration = Duration::from_secs(1);
+const REPORT_EVERY: Duration = Duration::from_secs(1);
 
 /// The collisions to run before the next progress report, from those of the last stretch and
 /// the time it took: about [`REPORT_EVERY`], changing by at most 4× from one to the next.

@@ -144,9 +144,8 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
             c.join_workers();
             let t = &c.tally;
             let released = plural(t.released, "job");
-            // As at the end of a finished run: a job can also fail for good at a claim.
             let failed = match c.store.status() {
-                Ok(s) => t.failed.max(s.counts.failed.saturating_sub(failed_before)),
+                Ok(s) => t.failed_in_run(s.counts.failed, failed_before),
                 Err(_) => t.failed,
             };
             c.progress.line(&format!(
@@ -171,7 +170,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
                 counts.done,
                 counts.failed
             ));
-            let failed = t.failed.max(counts.failed.saturating_sub(failed_before));
+            let failed = t.failed_in_run(counts.failed, failed_before);
             if failed > 0 {
                 eprintln!(
                     "error: {} failed after {}; see `sweep status` (`sweep run --max-attempts \

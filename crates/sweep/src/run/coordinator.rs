@@ -69,6 +69,12 @@ impl Tally {
         self.failed += 1;
         self.failed_attempts = self.failed_attempts.max(attempts);
     }
+
+    /// The jobs failed for good in this run, from its own count and the store's (`failed`
+    /// now, `before` at the start): a job can also fail at a claim, silently.
+    pub(super) fn failed_in_run(&self, failed: u64, before: u64) -> u64 {
+        self.failed.max(failed.saturating_sub(before))
+    }
 }
 
 /// Why the main loop ended.
