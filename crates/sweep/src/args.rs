@@ -275,7 +275,8 @@ pub struct SimArgs {
     /// Reduced moment of inertia 4I/(m d²), in (0, 2/3]; 0.4 is a solid sphere.
     #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]
     pub inertia: f64,
-    /// TC-model duration: a collision within this time of a sphere's previous one is elastic.
+    /// TC-model duration: a collision within this time of a sphere's previous one is elastic
+    /// and smooth (e = 1, β = −1: no spin change).
     #[arg(long, default_value_t = 1e-6, allow_negative_numbers = true)]
     pub tc: f64,
     /// Cell edge of the neighbour grid in diameters (≥ 1); chosen for the density if absent.

@@ -178,6 +178,9 @@ pub fn curves(lay: &Layout, blocks: &Blocks, scene: &Scene, evolution: &[[f64; 5
                 }
             });
             dev.column(c.name(), &d);
+            // The inset of Fig. 7: ln(−ln(P/P(0))), a line of slope +α in ln x for
+            // P ∝ exp(−δ x^α) (Eq. 21; the paper's label carries a leading minus that its
+            // stated slope does not: docs/observables.md).
             let t = blocks.estimate_many(half, |m, o| {
                 let f = folded(&m[h..h + VDF_BINS]);
                 for (k, v) in o.iter_mut().enumerate() {
