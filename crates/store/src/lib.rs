@@ -105,7 +105,11 @@ impl Store {
     /// ([`StoreError::NewerSchema`]).
     pub fn open(path: impl AsRef<Path>) -> Result<Store> {
         let path = path.as_ref();
-        let conn = Connection::open(path).map_err(|e| open_error(path, e))?;
+        let flags = OpenFlags::SQLITE_OPEN_READ_WRITE
+            | OpenFlags::SQLITE_OPEN_CREATE
+            | OpenFlags::SQLITE_OPEN_NO_MUTEX;
+        let conn =
+            Connection::open_with_flags(literal(path), flags).map_err(|e| open_error(path, e))?;
         Store::init_or_immutable(conn, path, true)
     }
 
@@ -122,11 +126,10 @@ impl Store {
     /// read-only ([`Store::is_read_only`]).
     pub fn open_existing(path: impl AsRef<Path>) -> Result<Store> {
         let path = path.as_ref();
-        // The flags of `Connection::open` without SQLITE_OPEN_CREATE.
-        let flags = OpenFlags::SQLITE_OPEN_READ_WRITE
-            | OpenFlags::SQLITE_OPEN_URI
-            | OpenFlags::SQLITE_OPEN_NO_MUTEX;
-        let conn = Connection::open_with_flags(path, flags).map_err(|e| open_error(path, e))?;
+        // As `Store::open`, without SQLITE_OPEN_CREATE.
+        let flags = OpenFlags::SQLITE_OPEN_READ_WRITE | OpenFlags::SQLITE_OPEN_NO_MUTEX;
+        let conn =
+            Connection::open_with_flags(literal(path), flags).map_err(|e| open_error(path, e))?;
         Store::init_or_immutable(conn, path, false)
     }
 
@@ -270,10 +273,10 @@ fn nothing_to_share(path: &Path) -> bool {
     path.is_file() && !beside("-shm").exists() && wal_empty && !writable
 }
 
-/// `path` as the path of an SQLite URI: `%`, `?` and `#` escaped.
+/// `path` as the path of an SQLite URI: `%`, `?` and `#` escaped, a relative one from `./`.
 fn uri_path(path: &Path) -> String {
     let mut out = String::new();
-    for c in path.to_string_lossy().chars() {
+    for c in literal(path).to_string_lossy().chars() {
         match c {
             '%' => out.push_str("%25"),
             '?' => out.push_str("%3f"),
@@ -282,6 +285,18 @@ fn uri_path(path: &Path) -> String {
         }
     }
     out
+}
+
+/// `path` as SQLite is to take it: the file of that name. A relative path is written from
+/// `./`, since SQLite gives two names of its own a meaning (`:memory:`, a database in
+/// memory, and `file:…`, a URI where URIs are allowed, which `Store::open` does not allow):
+/// `--db :memory:` would otherwise plan into memory, say so and keep nothing.
+fn literal(path: &Path) -> PathBuf {
+    if path.is_relative() {
+        Path::new(".").join(path)
+    } else {
+        path.to_path_buf()
+    }
 }
 
 /// Switches the file to WAL mode unless it is already (or is in memory).

@@ -225,3 +225,27 @@ fn a_store_in_a_missing_directory_is_refused_naming_the_directory() {
     assert_eq!(run.code, Some(2), "{run}");
     assert!(run.stderr.contains("no such store"), "{run}");
 }
+
+/// SQLite gives `:memory:` (a database in memory) and `file:…` (a URI) meanings of their own;
+/// as `--db` they are files of those names, so a plan is kept and read back.
+#[test]
+fn store_names_that_sqlite_reserves_are_plain_files() {
+    let dir = dir_with_grid("store-files-reserved-names");
+    for name in [":memory:", "file:weird.db"] {
+        let run = dir.ok(&["plan", "g.json", "--db", name]);
+        assert!(run.stdout.contains("2 new"), "{run}");
+        assert!(dir.file(name).is_file(), "no file {name}:\n{run}");
+        let run = dir.ok(&["status", "--db", name]);
+        let planned = |l: &str| l.split_whitespace().take(3).eq(["g", "2", "2"]);
+        assert!(run.stdout.lines().any(planned), "{run}");
+        let run = dir.ok(&["plan", "g.json", "--db", name]);
+        assert!(
+            run.stdout.contains("0 new, 2 already in the store"),
+            "{run}"
+        );
+    }
+    assert!(
+        !dir.file("weird.db").exists(),
+        "file:weird.db opened as a URI"
+    );
+}
