@@ -50,15 +50,25 @@ pub struct Measured {
 impl Measured {
     /// From the done jobs of `rows` (those with a wall time).
     pub fn from_done(rows: &[JobRow]) -> Measured {
+        Measured::from_rows(rows.iter().filter(|r| r.state == JobState::Done))
+    }
+
+    /// From every job of `rows` that has run: done, or stopped or running with work done
+    /// (its pace so far).
+    pub fn from_run(rows: &[JobRow]) -> Measured {
+        Measured::from_rows(rows.iter())
+    }
+
+    fn from_rows<'a>(rows: impl Iterator<Item = &'a JobRow>) -> Measured {
         let mut m = Measured::default();
-        for row in rows
-            .iter()
-            .filter(|r| r.state == JobState::Done && r.wall_s > 0.0)
-        {
+        for row in rows.filter(|r| r.wall_s > 0.0) {
             let Ok(scene) = parse_stored(&row.scene) else {
                 continue;
             };
             let c = collisions_done(row, &scene);
+            if c <= 0.0 {
+                continue;
+            }
             match m
                 .groups
                 .iter_mut()
@@ -72,7 +82,7 @@ impl Measured {
     }
 
     /// Collisions per second of one worker on a job like `scene`: the done jobs of its φ and
-    /// N, else those of its φ at the nearest N; `None` when no done job has its φ.
+    /// N, else those of its φ at the nearest N; `None` when no job measured has its φ.
     pub fn speed(&self, scene: &Scene) -> Option<f64> {
         let distance = |n: usize| (n as f64 / scene.n as f64).ln().abs();
         self.groups
@@ -165,12 +175,17 @@ pub fn fmt_count(x: f64) -> String {
     }
 }
 
-/// A duration for people: `40 ms`, `0.4 s`, `12 s`, `3 min 20 s`, `2 h 05 min`, `3 d 4 h`.
+/// A duration for people: `40 ms`, `0.4 s`, `12 s`, `3 min 20 s`, `2 h 05 min`, `3 d 4 h`,
+/// and from 1000 days on in Julian years (`27 years`, `3.17e292 years`).
 pub fn fmt_duration(secs: f64) -> String {
+    const DAY: f64 = 86_400.0;
     if !secs.is_finite() {
         return "forever".to_string();
     }
     let secs = secs.max(0.0);
+    if secs >= 1000.0 * DAY {
+        return format!("{} years", fmt_count(secs / (365.25 * DAY)));
+    }
     if secs < 0.0995 {
         return format!("{:.0} ms", secs * 1000.0);
     }
@@ -208,6 +223,15 @@ mod tests {
         assert_eq!(wall_time(&[6.0, 1.0, 1.0, 1.0, 1.0], 2), (2, 6.0));
         assert_eq!(wall_time(&[2.0], 4), (1, 2.0));
         assert_eq!(wall_time(&[], 2), (1, 0.0));
+    }
+
+    /// A grid may ask for any finite number of collisions; its time is still a number, not
+    /// the largest one a 64-bit count holds.
+    #[test]
+    fn very_long_durations_are_told_in_years() {
+        assert_eq!(fmt_duration(999.0 * 86_400.0), "999 d 0 h");
+        assert_eq!(fmt_duration(1000.0 * 86_400.0), "3 years");
+        assert_eq!(fmt_duration(1e300), "3.17e292 years");
     }
 
     #[test]

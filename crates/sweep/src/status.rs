@@ -149,7 +149,8 @@ struct Left {
     running: bool,
     /// Collisions it has left.
     collisions: f64,
-    /// Its speed: its own pace so far, else that of the done jobs of its density.
+    /// Its speed: its own pace so far, else that of the done jobs of its density, else that
+    /// of the jobs of its density that have run part of the way.
     speed: Option<f64>,
     /// It has targets, and may end before its collisions.
     targeted: bool,
@@ -159,6 +160,8 @@ struct Left {
 /// as left, not as running).
 fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
     let measured = cost::Measured::from_done(jobs);
+    // Jobs of a density none of whose jobs is done yet, at the pace of those that have run.
+    let partly = cost::Measured::from_run(jobs);
     let is_gone = |row: &JobRow| gone.iter().any(|(id, _)| *id == row.id);
     // The jobs left, the running ones first (they hold the workers); and the pace of every
     // job measured.
@@ -178,7 +181,9 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
             left.push(Left {
                 running: row.state == JobState::Running && !is_gone(row),
                 collisions: cost::collisions_left(row, &scene),
-                speed: own.or_else(|| measured.speed(&scene)),
+                speed: own
+                    .or_else(|| measured.speed(&scene))
+                    .or_else(|| partly.speed(&scene)),
                 targeted: !scene.targets.is_empty(),
             });
         }
@@ -258,4 +263,52 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
         ));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(id: i64, phi: f64, progress: f64, wall_s: f64) -> JobRow {
+        let scene = format!(
+            r#"{{"n": 1000, "phi": {phi}, "e": 0.9, "beta0": 0, "mu": 0.1,
+                "collisions": 3000, "discard": 500, "seed": 1}}"#
+        );
+        JobRow {
+            id: JobId(id),
+            hash: String::new(),
+            scene,
+            state: JobState::Pending,
+            attempts: u32::from(progress > 0.0),
+            last_error: None,
+            worker: None,
+            heartbeat: None,
+            progress,
+            wall_s,
+            created_at: 0.0,
+            started_at: None,
+            finished_at: None,
+        }
+    }
+
+    /// A job of a density whose jobs have only run part of the way (stopped with a
+    /// checkpoint, none done) is taken at their pace, and only a density no job has run
+    /// is noted as guessed.
+    #[test]
+    fn jobs_of_a_partly_run_density_take_its_pace() {
+        // 700 collisions per particle of 1000 spheres in 3.5 s: 10^5 collisions/s.
+        let jobs = [
+            row(1, 0.01, 700.0, 3.5),
+            row(2, 0.01, 0.0, 0.0),
+            row(3, 0.1, 0.0, 0.0),
+        ];
+        let out = throughput(&jobs, &[]);
+        assert!(
+            out.contains("note: 1 job of a density no job has run yet is counted"),
+            "{out}"
+        );
+        // Job 1: 2300 × 500 collisions left, job 2: 3000 × 500, job 3 at the same pace:
+        // 4.15 × 10^6 collisions, 41.5 s of CPU.
+        assert!(out.contains("about 42 s of CPU time"), "{out}");
+    }
 }
