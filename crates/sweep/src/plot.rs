@@ -439,14 +439,10 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
                     .filter(|p| !p.3)
                     .map(|&(x, y, _, _, steady)| Circle::new((x, y), 4, style(steady))),
             )?;
+            // A square of pixels, as the circles are: in data units its sides would follow
+            // the axes' ranges, which for one finite μ beside ∞ are far from equal.
             chart.draw_series(pts.iter().filter(|p| p.3).map(|&(x, y, _, _, steady)| {
-                Rectangle::new(
-                    [
-                        (x - 0.012 * span, y - 0.012 * (y1 - y0)),
-                        (x + 0.012 * span, y + 0.012 * (y1 - y0)),
-                    ],
-                    style(steady),
-                )
+                EmptyElement::at((x, y)) + Rectangle::new([(-4, -4), (4, 4)], style(steady))
             }))?;
             chart.draw_series(
                 pts.iter()

@@ -32,7 +32,7 @@ fn draws_series_and_curves() {
         dir.join("q.json"),
         r#"{"version": 1, "name": "q", "base": {"n": 80, "phi": 0.02, "e": 1, "beta0": -1,
             "collisions": 300, "discard": 100},
-            "grid": {"mu": [1]}, "observables": ["T", "lambda"]}"#,
+            "grid": {"mu": [1, "inf"]}, "observables": ["T", "lambda"]}"#,
     )
     .unwrap();
     assert_eq!(sweep(&dir, &["plan", "g.json"]).0, 0);
@@ -73,6 +73,24 @@ fn draws_series_and_curves() {
         .count();
     assert!(unsteady >= 1, "{points:?}");
     assert_eq!(hollow, unsteady, "{points:?}");
+    // The squares are of pixels, also where one finite μ beside ∞ makes the x range short
+    // (sweep q): not of data units, which the axes stretch differently.
+    let squares = |svg: &str| {
+        svg.lines()
+            .filter(|l| l.starts_with("<rect") && !l.contains(r#"width="900""#))
+            .filter(|l| l.contains(r#"width="8" height="8""#))
+            .count()
+    };
+    assert_eq!(squares(&svg), 2, "{svg}");
+    let (code, err) = sweep(
+        &dir,
+        &[
+            "plot", "lambda", "--by", "mu", "--sweep", "q", "-o", "q.svg",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let q_svg = std::fs::read_to_string(dir.join("q.svg")).unwrap();
+    assert_eq!(squares(&q_svg), 1, "{q_svg}");
     let any_unsteady = points.iter().any(|p| p["steady_replicas"] != p["replicas"]);
     assert_eq!(
         svg.contains("hollow markers: runs not steady"),
