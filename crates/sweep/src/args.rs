@@ -286,7 +286,7 @@ pub struct SimArgs {
     /// kurtosis.Cx, kurtosis.Omz, collision_frequency).
     #[arg(long)]
     pub observables: Option<String>,
-    /// Target standard error NAME=VALUE (repeatable): stop at the first synchronisation point
+    /// Target standard error NAME=VALUE (repeatable, once per observable): stop at the first synchronisation point
     /// (every 100 collisions per particle) where all are reached; --collisions is the cap.
     #[arg(long = "target", value_name = "NAME=VALUE")]
     pub targets: Vec<String>,

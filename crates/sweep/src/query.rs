@@ -70,6 +70,11 @@ fn parse_filter(text: &str) -> Result<(String, Param), UsageError> {
     // word parameter no number, and NaN equals nothing: each would match no job and say only
     // that.
     let template = default_params();
+    if let (Param::Text(word), Some(Param::Text(_))) = (&value, template.get(&key)) {
+        // A word that is none of the parameter's values (a typo) matches no job either.
+        crate::scene::check_word(&key, word)
+            .map_err(|why| UsageError::flag("where", format!("{text}: {why}")))?;
+    }
     let ok = match (&value, template.get(&key)) {
         (Param::Num(x), Some(Param::Num(_) | Param::Auto)) => !x.is_nan(),
         (Param::Auto, Some(Param::Auto)) | (Param::Text(_), Some(Param::Text(_))) => true,
@@ -592,6 +597,16 @@ mod tests {
             let err = parse_filter(bad).unwrap_err().to_string();
             assert!(err.ends_with(takes), "{bad}: {err}");
         }
+        // A word must be one of the parameter's words.
+        assert_eq!(
+            f("vdf_reference=profile"),
+            ("vdf_reference".to_string(), Param::Text("profile".into()))
+        );
+        let err = parse_filter("vdf_reference=cels").unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "--where: vdf_reference=cels: unknown variant `cels`, expected `profile` or `cells`"
+        );
     }
 
     #[test]

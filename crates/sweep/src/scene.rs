@@ -166,7 +166,22 @@ pub fn params(scene: &Scene) -> BTreeMap<String, Param> {
 /// The parameters of a scene with every optional field at its default (the required ones at
 /// arbitrary values): their names, kinds and defaults.
 pub fn default_params() -> BTreeMap<String, Param> {
-    params(&Scene::new(2, 0.01, 1.0, -1.0, 0.0))
+    params(&template())
+}
+
+/// The scene whose parameters [`default_params`] lists.
+fn template() -> Scene {
+    Scene::new(2, 0.01, 1.0, -1.0, 0.0)
+}
+
+/// Whether `word` is a value of the word parameter `key` (as a grid file would take it), or
+/// why not, in serde's words (which name the values it takes).
+pub fn check_word(key: &str, word: &str) -> Result<(), String> {
+    let mut scene = serde_json::to_value(template()).expect("a Scene always serialises");
+    scene[key] = Value::String(word.to_string());
+    serde_json::from_value::<Scene>(scene)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
 }
 
 /// The names of the scene parameters, alphabetical.

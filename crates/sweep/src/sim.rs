@@ -46,7 +46,12 @@ pub fn scene_of(a: &SimArgs) -> Result<Scene, UsageError> {
                 granular_engine::Observable::names().join(", ")
             )));
         }
-        targets.insert(name.to_string(), v);
+        if targets.insert(name.to_string(), v).is_some() {
+            // As a grid file refuses a repeated key: which one was meant is not ours to pick.
+            return Err(UsageError(format!(
+                "invalid value '{t}' for --target: {name} has a target already"
+            )));
+        }
     }
     let vdf_reference = if a.vdf_reference == "cells" {
         VdfReference::Cells

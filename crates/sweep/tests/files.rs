@@ -303,7 +303,7 @@ mod refused {
         dir.ok(&["plan", "g.json"]);
         dir.ok(&["run", "--workers", "1"]);
         let before = std::fs::read(dir.file("sweep.db")).unwrap();
-        let cases: [(&[&str], &str); 5] = [
+        let cases: [(&[&str], &str); 7] = [
             (
                 &["query", "lambda", "--by", "mu", "--where", "e=abc"],
                 "error: --where: e=abc: e takes a number\n",
@@ -323,6 +323,14 @@ mod refused {
             (
                 &["sim", "--target", "bogus=1"],
                 "error: invalid value 'bogus=1' for --target: unknown observable \"bogus\"",
+            ),
+            (
+                &["sim", "--target", "lambda=0.1", "--target", "lambda=0.2"],
+                "error: invalid value 'lambda=0.2' for --target: lambda has a target already\n",
+            ),
+            (
+                &["query", "lambda", "--by", "mu", "--where", "vdf_reference=cels"],
+                "error: --where: vdf_reference=cels: unknown variant `cels`, expected `profile` or `cells`\n",
             ),
         ];
         for (args, want) in cases {
