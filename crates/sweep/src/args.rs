@@ -286,8 +286,9 @@ pub struct SimArgs {
     /// kurtosis.Cx, kurtosis.Omz, collision_frequency).
     #[arg(long)]
     pub observables: Option<String>,
-    /// Target standard error NAME=VALUE (repeatable, once per observable): stop at the first synchronisation point
-    /// (every 100 collisions per particle) where all are reached; --collisions is the cap.
+    /// Target standard error NAME=VALUE (repeatable, once per observable): stop at the first
+    /// synchronisation point (every 100 collisions per particle) where all are reached;
+    /// --collisions is the cap.
     #[arg(long = "target", value_name = "NAME=VALUE")]
     pub targets: Vec<String>,
     /// Peculiar velocities of the velocity distributions: about the imposed profile, or about
