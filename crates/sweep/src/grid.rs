@@ -122,7 +122,7 @@ pub fn parse(text: &str) -> Result<RawGrid, String> {
     // a later format is never read as this one.
     match top.get("version") {
         None => {}
-        Some(v) if v.as_u64() == Some(VERSION) => {}
+        Some(v) if whole(v) == Some(VERSION) => {}
         Some(v) => return Err(format!("version: expected {VERSION}, got {}", shown(v))),
     }
     let name = match top.get("name") {
@@ -251,7 +251,7 @@ pub fn parse(text: &str) -> Result<RawGrid, String> {
 
     let replicas = match top.get("replicas") {
         None => 1,
-        Some(v) => match v.as_u64() {
+        Some(v) => match whole(v) {
             Some(r) if r >= 1 => r,
             _ => {
                 return Err(format!(
@@ -263,7 +263,7 @@ pub fn parse(text: &str) -> Result<RawGrid, String> {
     };
     let seed = match top.get("seed") {
         None => 1,
-        Some(v) => v.as_u64().filter(|&s| s <= MAX_SEED).ok_or_else(|| {
+        Some(v) => whole(v).filter(|&s| s <= MAX_SEED).ok_or_else(|| {
             format!(
                 "seed: expected an integer in [0, 2^53 = {MAX_SEED}], got {}",
                 shown(v)
@@ -391,6 +391,17 @@ fn targets(v: &Value, path: &str) -> Result<Value, String> {
     Ok(v.clone())
 }
 
+/// An integer of the file, also written as a float (`3.0`, as numpy writes one), as the
+/// integer fields of a scene take it; `None` for anything else (a fraction, a negative
+/// number, beyond 2^53).
+pub fn whole(v: &Value) -> Option<u64> {
+    v.as_u64().or_else(|| {
+        v.as_f64()
+            .filter(|x| x.fract() == 0.0 && (0.0..=9_007_199_254_740_992.0).contains(x))
+            .map(|x| x as u64)
+    })
+}
+
 /// A JSON value as written, shortened if long.
 pub fn shown(v: &Value) -> String {
     let s = v.to_string();
@@ -510,6 +521,30 @@ mod tests {
         assert_eq!(g.axes[1][1].value, Value::String("inf".into()));
         assert_eq!(g.axes[1][1].path, "grid.mu[1]");
         assert_eq!((g.replicas, g.seed), (2, 7));
+    }
+
+    /// The top-level integers take a whole float as the scene fields do (`3.0`, as numpy
+    /// writes one), and nothing else.
+    #[test]
+    fn top_level_integers_may_be_written_as_whole_floats() {
+        let g = parse(
+            r#"{"version": 1.0, "name": "t", "base": {"n": 100}, "replicas": 2.0, "seed": 7.0}"#,
+        )
+        .unwrap();
+        assert_eq!((g.replicas, g.seed), (2, 7));
+        for (body, err) in [
+            (
+                r#""replicas": 1.5"#,
+                "replicas: expected an integer ≥ 1, got 1.5",
+            ),
+            (r#""seed": -1.0"#, "seed: expected an integer in [0, 2^53"),
+            (r#""seed": 1e300"#, "seed: expected an integer in [0, 2^53"),
+        ] {
+            let got = grid(&format!(r#""base": {{"n": 100}}, {body}"#)).unwrap_err();
+            assert!(got.starts_with(err), "{body}: {got}");
+        }
+        let got = parse(r#"{"version": 2.0, "name": "t", "base": {"n": 100}}"#).unwrap_err();
+        assert!(got.starts_with("version: expected 1, got 2.0"), "{got}");
     }
 
     #[test]

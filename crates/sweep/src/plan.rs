@@ -170,11 +170,9 @@ fn integral(raw: &RawGrid, template: &Map<String, Value>) -> RawGrid {
     let mut raw = raw.clone();
     for e in raw.base.iter_mut().chain(raw.axes.iter_mut().flatten()) {
         let integer_field = matches!(template.get(&e.field), Some(Value::Number(n)) if n.is_u64());
-        let whole = e.value.as_f64().filter(|x| {
-            e.value.is_f64() && x.fract() == 0.0 && (0.0..=9_007_199_254_740_992.0).contains(x)
-        });
+        let whole = crate::grid::whole(&e.value).filter(|_| e.value.is_f64());
         if let Some(x) = whole.filter(|_| integer_field) {
-            e.value = Value::from(x as u64);
+            e.value = Value::from(x);
         }
     }
     raw
