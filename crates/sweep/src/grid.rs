@@ -101,7 +101,7 @@ pub fn required_fields() -> Vec<String> {
 
 /// Reads a grid file's text; the error says where and what is wrong.
 pub fn parse(text: &str) -> Result<RawGrid, String> {
-    let value: Value = serde_json::from_str(text).map_err(|e| format!("not valid JSON: {e}"))?;
+    let value: Value = serde_json::from_str(text).map_err(|e| not_json(text, &e))?;
     if let Some(path) = repeated_key(text) {
         return Err(format!("{path}: given twice; give each field once"));
     }
@@ -391,6 +391,30 @@ fn targets(v: &Value, path: &str) -> Result<Value, String> {
     Ok(v.clone())
 }
 
+/// serde's error for a file that is not JSON, with a hint where the error sits on a word
+/// that Python's `json.dumps` writes for a float JSON has no way to write (`Infinity`,
+/// `NaN`): μ = ∞ is `"inf"`.
+fn not_json(text: &str, e: &serde_json::Error) -> String {
+    let at = text
+        .lines()
+        .nth(e.line().saturating_sub(1))
+        .and_then(|l| {
+            let col = e.column().saturating_sub(1);
+            // The column is a byte offset of the line, at or just past the word's start.
+            l.get(col.saturating_sub(1)..).or_else(|| l.get(col..))
+        })
+        .unwrap_or("");
+    let at = at.trim_start_matches(|c: char| !c.is_ascii_alphabetic() && c != '-');
+    let hint = if at.starts_with("Infinity") || at.starts_with("-Infinity") {
+        " (JSON has no infinity: write \"inf\" for μ = ∞)"
+    } else if at.starts_with("NaN") {
+        " (JSON has no NaN, and no field takes one)"
+    } else {
+        ""
+    };
+    format!("not valid JSON: {e}{hint}")
+}
+
 /// An integer of the file, also written as a float (`3.0`, as numpy writes one), as the
 /// integer fields of a scene take it; `None` for anything else (a fraction, a negative
 /// number, beyond 2^53).
@@ -638,6 +662,30 @@ mod tests {
             .unwrap_err()
             .starts_with("expected a JSON object"));
         assert!(parse("{").unwrap_err().starts_with("not valid JSON"));
+        // What Python's json.dumps writes for float('inf') and float('nan').
+        for (value, hint) in [
+            (
+                "Infinity",
+                "(JSON has no infinity: write \"inf\" for μ = ∞)",
+            ),
+            (
+                "-Infinity",
+                "(JSON has no infinity: write \"inf\" for μ = ∞)",
+            ),
+            ("NaN", "(JSON has no NaN, and no field takes one)"),
+        ] {
+            let text = format!("{{\"name\": \"t\",\n \"grid\": {{\"mu\": [0.1, {value}]}}}}");
+            let err = parse(&text).unwrap_err();
+            assert!(
+                err.starts_with("not valid JSON: ")
+                    && err.contains("at line 2 column")
+                    && err.ends_with(hint),
+                "{value}: {err}"
+            );
+        }
+        assert!(!parse("{\"a\": [1, x]}")
+            .unwrap_err()
+            .contains("no JSON number"));
         // Without a version a file is read as version 1 (the specification's example
         // has none); with another version it is refused.
         let spec = r#"{"name": "fig6", "base": {"phi": 0.01, "n": 8000, "collisions": 25000,
