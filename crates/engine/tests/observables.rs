@@ -178,48 +178,59 @@ fn correlations_do_not_depend_on_the_reference_of_the_distributions() {
     }
 }
 
-/// Over independent replicas, the spread of the means of a time-correlated quantity (T of a
-/// sheared inelastic gas) matches the reported errors: the standard deviation of the means over
-/// the root-mean-square error is ≈ 1. (Not Σ z²/(R−1): each error comes from ~8–16 batches, so
-/// each z is Student-t distributed with few degrees of freedom, and one replica with a low
-/// error estimate dominates the sum even when the errors are right on average.) With R = 32 the
-/// ratio itself scatters by 1/√(2(R−1)) ≈ 13%; the bounds are about 3 of those.
+/// Over independent replicas, the spread of the means matches the reported errors: the
+/// standard deviation of the means over the root-mean-square error is ≈ 1, for a
+/// time-correlated average (T of a sheared inelastic gas), a ratio of averages (θ/T, Λ) and
+/// the estimates of the distributions' shape (the kurtosis from pooled moments, the tail
+/// exponent from a fit to the pooled histogram), each with its own jackknife and blocking.
+/// (Not Σ z²/(R−1): each error comes from ~8–16 batches, so each z is Student-t distributed
+/// with few degrees of freedom, and one replica with a low error estimate dominates the sum
+/// even when the errors are right on average.) With R = 32 the ratio itself scatters by
+/// 1/√(2(R−1)) ≈ 13%; the bounds are about 3 of those.
 #[test]
 fn standard_errors_are_honest_over_replicas() {
+    const NAMES: [&str; 5] = ["T", "ratio", "lambda", "kurtosis.Cx", "alpha.Cx"];
     let replicas = 32;
-    let mut means = Vec::new();
-    let mut errs = Vec::new();
+    let mut means = vec![Vec::new(); NAMES.len()];
+    let mut errs = vec![Vec::new(); NAMES.len()];
     for seed in 0..replicas {
         let mut s = scene(200, 0.02, 0.8, 0.0, 0.3, 1.0);
         s.collisions = 700.0;
         s.discard = 200.0;
         s.seed = 1000 + seed;
-        let s = with(s, "T");
+        let s = with(s, &NAMES.join(","));
         let (_, r) = run(&s);
-        let t = stat(&r, "T");
-        means.push(t.mean);
-        errs.push(t.stderr);
+        for (k, name) in NAMES.iter().enumerate() {
+            let t = stat(&r, name);
+            means[k].push(t.mean);
+            errs[k].push(t.stderr);
+        }
     }
     let r = replicas as f64;
-    let grand = means.iter().sum::<f64>() / r;
-    let spread = (means.iter().map(|m| (m - grand).powi(2)).sum::<f64>() / (r - 1.0)).sqrt();
-    let rms_err = (errs.iter().map(|e| e * e).sum::<f64>() / r).sqrt();
-    let ratio = spread / rms_err;
-    let within = means
-        .iter()
-        .zip(&errs)
-        .filter(|(m, e)| (*m - grand).abs() < **e)
-        .count();
-    assert!(
-        (0.65..=1.45).contains(&ratio),
-        "spread of the means / rms error = {spread} / {rms_err} = {ratio} (means {means:?}, \
-         errors {errs:?})"
-    );
-    // About 68% of 32 (≈ 22 ± 2.6) should fall within one error of the grand mean.
-    assert!(
-        (14..=29).contains(&within),
-        "{within} of {replicas} within one error"
-    );
+    let mut found = Vec::new();
+    for (k, name) in NAMES.iter().enumerate() {
+        let (means, errs) = (&means[k], &errs[k]);
+        let grand = means.iter().sum::<f64>() / r;
+        let spread = (means.iter().map(|m| (m - grand).powi(2)).sum::<f64>() / (r - 1.0)).sqrt();
+        let rms_err = (errs.iter().map(|e| e * e).sum::<f64>() / r).sqrt();
+        let within = means
+            .iter()
+            .zip(errs)
+            .filter(|(m, e)| (*m - grand).abs() < **e)
+            .count();
+        found.push(format!("{name}: {:.2}, {within} within", spread / rms_err));
+        assert!(
+            (0.65..=1.45).contains(&(spread / rms_err)),
+            "{name}: spread of the means / rms error = {spread} / {rms_err} (means {means:?}, \
+             errors {errs:?})"
+        );
+        // About 68% of 32 (≈ 22 ± 2.6) should fall within one error of the grand mean.
+        assert!(
+            (14..=29).contains(&within),
+            "{name}: {within} of {replicas} within one error"
+        );
+    }
+    println!("{}", found.join("; "));
 }
 
 /// A sheared run's profiles: u_x linear with slope γ, φ, T and θ flat within their errors.
