@@ -103,6 +103,9 @@ impl Store {
     /// database ([`StoreError::NotADatabase`]), a database of another application
     /// ([`StoreError::NotAStore`]) and a store of a newer schema
     /// ([`StoreError::NewerSchema`]).
+    ///
+    /// `path` is always a file's: SQLite's own names `:memory:` (a database in memory) and
+    /// `file:…` (a URI) name files of those names here.
     pub fn open(path: impl AsRef<Path>) -> Result<Store> {
         let path = path.as_ref();
         let flags = OpenFlags::SQLITE_OPEN_READ_WRITE
@@ -273,9 +276,15 @@ fn nothing_to_share(path: &Path) -> bool {
     path.is_file() && !beside("-shm").exists() && wal_empty && !writable
 }
 
-/// `path` as the path of an SQLite URI: `%`, `?` and `#` escaped, a relative one from `./`.
+/// `path` as the path of an SQLite URI: `%`, `?` and `#` escaped, a relative one from `./`,
+/// an absolute one after an empty authority (`//`), so that a path that starts with `//`
+/// is not read as naming a host.
 fn uri_path(path: &Path) -> String {
-    let mut out = String::new();
+    let mut out = if path.is_absolute() {
+        "//".to_string()
+    } else {
+        String::new()
+    };
     for c in literal(path).to_string_lossy().chars() {
         match c {
             '%' => out.push_str("%25"),
@@ -500,10 +509,25 @@ mod tests {
         assert!(store.sweep("fig6").unwrap().is_some());
         assert!(store.add_sweep("fig7", "{}").is_err());
         drop(store);
+        // The same file through a path that starts with `//` (no host in its URI).
+        let doubled = PathBuf::from(format!("/{}", path.display()));
+        let store = Store::open_immutable(&doubled).unwrap();
+        assert!(store.sweep("fig6").unwrap().is_some());
+        drop(store);
         assert_eq!(std::fs::read(&path).unwrap(), bytes);
         let wal = dir.join("odd %23 name?#.db-wal");
         assert!(std::fs::metadata(&wal).map_or(true, |m| m.len() == 0));
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// SQLite's own names are files' names in a URI too, and an absolute path has an empty
+    /// authority.
+    #[test]
+    fn uri_paths_name_files() {
+        assert_eq!(uri_path(Path::new(":memory:")), "./:memory:");
+        assert_eq!(uri_path(Path::new("file:x.db")), "./file:x.db");
+        assert_eq!(uri_path(Path::new("/a/b?#%.db")), "///a/b%3f%23%25.db");
+        assert_eq!(uri_path(Path::new("//a/b.db")), "////a/b.db");
     }
 
     #[test]

@@ -53,8 +53,8 @@ impl Measured {
         Measured::from_rows(rows.iter().filter(|r| r.state == JobState::Done))
     }
 
-    /// From every job of `rows` that has run: done, or stopped or running with work done
-    /// (its pace so far).
+    /// From every job of `rows` that has run: done, stopped, running or failed, with work
+    /// done (its pace so far).
     pub fn from_run(rows: &[JobRow]) -> Measured {
         Measured::from_rows(rows.iter())
     }
@@ -92,7 +92,7 @@ impl Measured {
             .map(|g| g.2 / g.3)
     }
 
-    /// Done jobs measured.
+    /// Jobs measured.
     pub fn jobs(&self) -> usize {
         self.groups.iter().map(|g| g.4).sum()
     }

@@ -404,7 +404,9 @@ fn not_json(text: &str, e: &serde_json::Error) -> String {
             l.get(col.saturating_sub(1)..).or_else(|| l.get(col..))
         })
         .unwrap_or("");
-    let at = at.trim_start_matches(|c: char| !c.is_ascii_alphabetic() && c != '-');
+    // A value where a value may stand (not a word inside a string: a missing comma before
+    // "NaN" is no NaN).
+    let at = at.trim_start_matches(|c: char| c.is_ascii_whitespace() || ",:[".contains(c));
     let hint = if at.starts_with("Infinity") || at.starts_with("-Infinity") {
         " (JSON has no infinity: write \"inf\" for μ = ∞)"
     } else if at.starts_with("NaN") {
@@ -417,7 +419,7 @@ fn not_json(text: &str, e: &serde_json::Error) -> String {
 
 /// An integer of the file, also written as a float (`3.0`, as numpy writes one), as the
 /// integer fields of a scene take it; `None` for anything else (a fraction, a negative
-/// number, beyond 2^53).
+/// number, a float beyond 2^53). A float is taken as it reads (`1e-400` is 0).
 pub fn whole(v: &Value) -> Option<u64> {
     v.as_u64().or_else(|| {
         v.as_f64()
@@ -683,9 +685,15 @@ mod tests {
                 "{value}: {err}"
             );
         }
-        assert!(!parse("{\"a\": [1, x]}")
-            .unwrap_err()
-            .contains("no JSON number"));
+        // No hint elsewhere, nor for the words in a string after a missing comma.
+        for text in [
+            r#"{"a": [1, x]}"#,
+            r#"{"name": "t", "grid": {"mu": [0.1 "NaN"]}}"#,
+            r#"{"name": "t", "grid": {"mu": [0.1, "inf" "Infinity"]}}"#,
+        ] {
+            let err = parse(text).unwrap_err();
+            assert!(!err.contains("JSON has no"), "{text}: {err}");
+        }
         // Without a version a file is read as version 1 (the specification's example
         // has none); with another version it is refused.
         let spec = r#"{"name": "fig6", "base": {"phi": 0.01, "n": 8000, "collisions": 25000,
