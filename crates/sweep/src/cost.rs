@@ -92,6 +92,16 @@ impl Measured {
             .map(|g| g.2 / g.3)
     }
 
+    /// Collisions per second of one worker over every job measured, whatever its φ and N;
+    /// `None` when none is.
+    pub fn overall(&self) -> Option<f64> {
+        let (c, wall) = self
+            .groups
+            .iter()
+            .fold((0.0, 0.0), |(c, w), g| (c + g.2, w + g.3));
+        (wall > 0.0).then(|| c / wall)
+    }
+
     /// Jobs measured.
     pub fn jobs(&self) -> usize {
         self.groups.iter().map(|g| g.4).sum()

@@ -76,9 +76,9 @@ pub struct RawGrid {
     pub seed: u64,
 }
 
-/// The engine's scene fields with placeholder values: the scene of `Scene::new` as JSON.
+/// The engine's scene fields with placeholder values: [`crate::scene::template`] as JSON.
 pub fn scene_template() -> Map<String, Value> {
-    match serde_json::to_value(Scene::new(2, 0.01, 1.0, -1.0, 0.0)) {
+    match serde_json::to_value(crate::scene::template()) {
         Ok(Value::Object(map)) => map,
         _ => Map::new(),
     }

@@ -179,7 +179,7 @@ fn integral(raw: &RawGrid, template: &Map<String, Value>) -> RawGrid {
 }
 
 /// Checks the type of one value by building a scene with it.
-fn check_type(template: &Map<String, Value>, e: &Entry) -> Result<(), String> {
+pub(crate) fn check_type(template: &Map<String, Value>, e: &Entry) -> Result<(), String> {
     let mut obj = template.clone();
     obj.insert(e.field.clone(), e.value.clone());
     let Err(err) = serde_json::from_value::<Scene>(Value::Object(obj)) else {

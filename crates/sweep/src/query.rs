@@ -71,9 +71,15 @@ fn parse_filter(text: &str) -> Result<(String, Param), UsageError> {
     // that.
     let template = default_params();
     if let (Param::Text(word), Some(Param::Text(_))) = (&value, template.get(&key)) {
-        // A word that is none of the parameter's values (a typo) matches no job either.
-        crate::scene::check_word(&key, word)
-            .map_err(|why| UsageError::flag("where", format!("{text}: {why}")))?;
+        // A word that is none of the parameter's values (a typo) matches no job either: it
+        // is checked as a grid file's value is, the filter named as its place.
+        let entry = crate::grid::Entry {
+            field: key.clone(),
+            value: Value::String(word.clone()),
+            path: text.to_string(),
+        };
+        crate::plan::check_type(&crate::grid::scene_template(), &entry)
+            .map_err(|why| UsageError::flag("where", why))?;
     }
     let ok = match (&value, template.get(&key)) {
         (Param::Num(x), Some(Param::Num(_) | Param::Auto)) => !x.is_nan(),

@@ -169,19 +169,10 @@ pub fn default_params() -> BTreeMap<String, Param> {
     params(&template())
 }
 
-/// The scene whose parameters [`default_params`] lists.
-fn template() -> Scene {
+/// A scene with every optional field at its default and the required ones at placeholder
+/// values: the fields' names, kinds and defaults ([`default_params`], the grid files' checks).
+pub fn template() -> Scene {
     Scene::new(2, 0.01, 1.0, -1.0, 0.0)
-}
-
-/// Whether `word` is a value of the word parameter `key` (as a grid file would take it), or
-/// why not, in serde's words (which name the values it takes).
-pub fn check_word(key: &str, word: &str) -> Result<(), String> {
-    let mut scene = serde_json::to_value(template()).expect("a Scene always serialises");
-    scene[key] = Value::String(word.to_string());
-    serde_json::from_value::<Scene>(scene)
-        .map(|_| ())
-        .map_err(|e| e.to_string())
 }
 
 /// The names of the scene parameters, alphabetical.

@@ -160,28 +160,21 @@ struct Left {
 /// as left, not as running).
 fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
     let measured = cost::Measured::from_done(jobs);
-    // Jobs of a density none of whose jobs is done yet, at the pace of those that have run.
+    // Every job's work so far (a failed job's too: it ran on this machine): the pace of a
+    // density none of whose jobs is done yet, and the overall one.
     let partly = cost::Measured::from_run(jobs);
     let is_gone = |row: &JobRow| gone.iter().any(|(id, _)| *id == row.id);
-    // The jobs left, the running ones first (they hold the workers); and the pace of every
-    // job measured.
+    // The jobs left, the running ones first (they hold the workers).
     let mut left: Vec<Left> = Vec::new();
-    let (mut all_collisions, mut all_wall) = (0.0, 0.0);
     for row in jobs {
         let Ok(scene) = parse_stored(&row.scene) else {
             continue;
         };
-        let own = cost::own_speed(row, &scene);
-        // Every job's work so far (a failed job's too: it ran on this machine).
-        if own.is_some() {
-            all_collisions += cost::collisions_done(row, &scene);
-            all_wall += row.wall_s;
-        }
         if matches!(row.state, JobState::Pending | JobState::Running) {
             left.push(Left {
                 running: row.state == JobState::Running && !is_gone(row),
                 collisions: cost::collisions_left(row, &scene),
-                speed: own
+                speed: cost::own_speed(row, &scene)
                     .or_else(|| measured.speed(&scene))
                     .or_else(|| partly.speed(&scene)),
                 targeted: !scene.targets.is_empty(),
@@ -190,7 +183,7 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
     }
     // (A stable sort: within each group, the order of the jobs.)
     left.sort_by_key(|j| !j.running);
-    let overall = (all_wall > 0.0).then(|| all_collisions / all_wall);
+    let overall = partly.overall();
     let running = left.iter().filter(|j| j.running).count();
     let mut out = String::new();
     if let Some(rate) = overall {
