@@ -3,7 +3,10 @@
 //!
 //! Replicas (jobs that differ only in their seed) are combined: the mean of their means,
 //! with the standard error of that mean from their own errors, `sqrt(Σ stderr_r²) / R`
-//! (independent runs), and the sums of their collisions per particle and wall seconds. Jobs
+//! (independent runs), and the sums of their collisions per particle and wall seconds. Beside
+//! it, the standard error that the replicas' own scatter gives, `sd(means) / √R` (R ≥ 2): the
+//! check of the reported errors that needs no model of the time correlations (the two agree
+//! within the scatter's own uncertainty, ~1/√(2(R−1)), where the errors are honest). Jobs
 //! of one point that share a seed and differ only in their observables or targets ran the
 //! same trajectory (what a run measures, or when a target stops it, changes nothing before
 //! it stops): such a run counts once, by its longest job. A
@@ -31,7 +34,8 @@ use crate::scene::{default_params, param_names, params, parse_stored, Param};
 use crate::table::{csv_line, csv_num, fmt_sig, json_num, Table};
 
 /// How replicas are combined, for the outputs.
-const COMBINED: &str = "replicas combined: mean of means, stderr = sqrt(sum of stderr^2)/R";
+const COMBINED: &str = "replicas combined: mean of means, stderr = sqrt(sum of stderr^2)/R, \
+                        scatter = sd of means/sqrt(R)";
 
 /// The valid statistics: the scalar observables, then the diagnostics.
 fn stats() -> Vec<String> {
@@ -119,6 +123,8 @@ pub(crate) struct Row {
     pub x: Param,
     pub mean: f64,
     pub stderr: f64,
+    /// The standard error of the mean from the replicas' scatter (NaN for one replica).
+    pub scatter: f64,
     pub replicas: usize,
     /// How many replicas were steady.
     pub steady: usize,
@@ -319,11 +325,13 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
         .into_iter()
         .map(|(key, x, same)| {
             let r = same.len() as f64;
+            let mean = same.iter().map(|p| p.mean).sum::<f64>() / r;
             Row {
                 key,
                 x,
-                mean: same.iter().map(|p| p.mean).sum::<f64>() / r,
+                mean,
                 stderr: same.iter().map(|p| p.stderr * p.stderr).sum::<f64>().sqrt() / r,
+                scatter: scatter_error(same.iter().map(|p| p.mean), mean),
                 replicas: same.len(),
                 steady: same.iter().filter(|p| p.steady).count(),
                 cpp: same.iter().map(|p| p.cpp).sum(),
@@ -420,6 +428,17 @@ struct Output<'a> {
     rows: &'a [Row],
 }
 
+/// The standard error of the mean of `means` (whose mean is `mean`) from their scatter:
+/// the sample standard deviation over `√R`; NaN for fewer than two.
+fn scatter_error(means: impl ExactSizeIterator<Item = f64>, mean: f64) -> f64 {
+    let r = means.len() as f64;
+    if r < 2.0 {
+        return f64::NAN;
+    }
+    let ss: f64 = means.map(|m| (m - mean).powi(2)).sum();
+    (ss / (r - 1.0) / r).sqrt()
+}
+
 fn steady_text(row: &Row) -> String {
     match row.steady {
         s if s == row.replicas => "yes".to_string(),
@@ -435,6 +454,7 @@ impl Output<'_> {
         for name in [
             self.stat,
             "stderr",
+            "scatter",
             "replicas",
             "collisions_per_particle",
             "wall_s",
@@ -466,8 +486,8 @@ impl Output<'_> {
             }
         );
         let width = self.keys.len() + 1;
-        let mut right = vec![true; width + 6];
-        right[width + 5] = false;
+        let mut right = vec![true; width + 7];
+        right[width + 6] = false;
         let mut t = Table::new(self.columns(), right);
         let mut previous: Option<&[Param]> = None;
         for row in self.rows {
@@ -479,6 +499,12 @@ impl Output<'_> {
             cells.push(row.x.show());
             cells.push(fmt_sig(row.mean, 5));
             cells.push(fmt_sig(row.stderr, 2));
+            // One replica has no scatter.
+            cells.push(if row.replicas < 2 {
+                "-".to_string()
+            } else {
+                fmt_sig(row.scatter, 2)
+            });
             cells.push(row.replicas.to_string());
             cells.push(format!("{:.0}", row.cpp));
             cells.push(format!("{:.1}", row.wall_s));
@@ -510,6 +536,7 @@ impl Output<'_> {
             cells.push(cell(&row.x));
             cells.push(csv_num(row.mean));
             cells.push(csv_num(row.stderr));
+            cells.push(csv_num(row.scatter));
             cells.push(row.replicas.to_string());
             cells.push(csv_num(row.cpp));
             cells.push(csv_num(row.wall_s));
@@ -539,6 +566,7 @@ impl Output<'_> {
                 self.by: row.x.to_json(),
                 "mean": json_num(row.mean),
                 "stderr": json_num(row.stderr),
+                "scatter": json_num(row.scatter),
                 "replicas": row.replicas,
                 "collisions_per_particle": json_num(row.cpp),
                 "wall_s": json_num(row.wall_s),

@@ -331,15 +331,15 @@ mod query {
         let run = dir.ok(&["query", "lambda", "--by", "mu"]);
         assert_text(
             "# lambda ± stderr by mu; fixed: beta0=0 collisions=400 discard=100 n=100 phi=0.01
-# replicas combined: mean of means, stderr = sqrt(sum of stderr^2)/R
-  e   mu   lambda  stderr  replicas  collisions_per_particle  wall_s  steady
-0.7  0.1  0.32200  0.0025         2                      800     3.5  yes
-0.7    1  0.33100  0.0025         2                      800     3.5  yes
-0.7  inf  0.42100  0.0025         2                      800     3.5  yes
+# replicas combined: mean of means, stderr = sqrt(sum of stderr^2)/R, scatter = sd of means/sqrt(R)
+  e   mu   lambda  stderr  scatter  replicas  collisions_per_particle  wall_s  steady
+0.7  0.1  0.32200  0.0025   0.0010         2                      800     3.5  yes
+0.7    1  0.33100  0.0025   0.0010         2                      800     3.5  yes
+0.7  inf  0.42100  0.0025   0.0010         2                      800     3.5  yes
 
-0.9  0.1  0.34200  0.0025         2                      800     3.5  yes
-0.9    1  0.35100  0.0025         2                      800     3.5  1/2
-0.9  inf  0.44100  0.0025         2                      800     3.5  yes
+0.9  0.1  0.34200  0.0025   0.0010         2                      800     3.5  yes
+0.9    1  0.35100  0.0025   0.0010         2                      800     3.5  1/2
+0.9  inf  0.44100  0.0025   0.0010         2                      800     3.5  yes
 # not steady: 1 of 6 rows (a run drifted or cannot reach a steady state); `sweep export` gives the reasons
 ",
             &run.stdout,
@@ -351,14 +351,15 @@ mod query {
     fn csv_and_json_carry_the_same_rows() {
         let dir = Dir::new("query-formats");
         fabricated(&dir);
-        // Full precision: the mean of 0.42 and 0.422 in binary floating point.
+        // Full precision: the mean of 0.42 and 0.422 in binary floating point, and the error
+        // from their scatter, half their difference.
         let csv = dir.ok(&[
             "query", "lambda", "--by", "e", "--where", "mu=inf", "--format", "csv",
         ]);
         assert_text(
-            "e,lambda,stderr,replicas,collisions_per_particle,wall_s,steady
-0.7,0.42100000000000004,0.0025,2,800,3.5,true
-0.9,0.44100000000000006,0.0025,2,800,3.5,true
+            "e,lambda,stderr,scatter,replicas,collisions_per_particle,wall_s,steady
+0.7,0.42100000000000004,0.0025,0.0010000000000000009,2,800,3.5,true
+0.9,0.44100000000000006,0.0025,0.0010000000000000009,2,800,3.5,true
 ",
             &csv.stdout,
         );
@@ -377,6 +378,35 @@ mod query {
         assert_eq!(points[1]["steady"], false);
         assert_eq!(points[1]["steady_replicas"], 1);
         assert_eq!(points[2]["replicas"], 2);
+        assert_eq!(points[2]["scatter"], 0.0010000000000000009);
+        // One replica has no scatter: a dash, NaN, null.
+        let one = dir.ok(&[
+            "query", "lambda", "--by", "mu", "--where", "seed=3", "--where", "e=0.7",
+        ]);
+        let row = one.stdout.lines().nth(3).unwrap();
+        assert_eq!(
+            row.split_whitespace().collect::<Vec<_>>()[..5],
+            ["0.1", "0.32100", "0.0030", "-", "1"],
+            "{}",
+            one.stdout
+        );
+        let csv = dir.ok(&[
+            "query", "lambda", "--by", "mu", "--where", "seed=3", "--format", "csv",
+        ]);
+        assert!(
+            csv.stdout
+                .lines()
+                .skip(1)
+                .all(|l| l.split(',').nth(4) == Some("nan")),
+            "{}",
+            csv.stdout
+        );
+        let json = dir.ok(&[
+            "query", "lambda", "--by", "mu", "--where", "seed=3", "--format", "json",
+        ]);
+        let doc: Value = serde_json::from_str(&json.stdout).unwrap();
+        assert_eq!(doc["series"][0]["points"][0]["scatter"], Value::Null);
+        assert_eq!(doc["series"][0]["points"][0]["replicas"], 1);
     }
 
     #[test]
@@ -430,7 +460,7 @@ mod query {
         let run = dir.ok(&["query", "T", "--by", "mu", "--format", "csv"]);
         assert_eq!(
             run.stdout,
-            "mu,T,stderr,replicas,collisions_per_particle,wall_s,steady\n"
+            "mu,T,stderr,scatter,replicas,collisions_per_particle,wall_s,steady\n"
         );
         assert_eq!(run.stderr, "note: none of the 12 done jobs measured T\n");
         // A store whose jobs all failed: not "run them", which would run nothing.

@@ -124,7 +124,7 @@ mod end_to_end {
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(
             lines[0],
-            "mu,lambda,stderr,replicas,collisions_per_particle,wall_s,steady"
+            "mu,lambda,stderr,scatter,replicas,collisions_per_particle,wall_s,steady"
         );
         assert_eq!(lines.len(), 3, "{csv}");
         for (line, key) in lines[1..].iter().zip(["0.1", "\"inf\""]) {
@@ -135,9 +135,16 @@ mod end_to_end {
             assert_eq!(cells[0], key.trim_matches('"'));
             assert_eq!(cells[1].parse::<f64>().unwrap(), mean, "{line}");
             assert_eq!(cells[2].parse::<f64>().unwrap(), stderr, "{line}");
-            assert_eq!((cells[3], cells[4]), ("2", "800"), "{line}");
+            // Two replicas: their standard deviation over √2 is half their difference.
+            let scatter = (reps[0].0 - reps[1].0).abs() / 2.0;
+            let got = cells[3].parse::<f64>().unwrap();
+            assert!(
+                (got - scatter).abs() <= 1e-12 * scatter,
+                "{line}: {scatter}"
+            );
+            assert_eq!((cells[4], cells[5]), ("2", "800"), "{line}");
             let wall = 0.0 + reps[0].2 + reps[1].2;
-            assert_eq!(cells[5].parse::<f64>().unwrap(), wall, "{line}");
+            assert_eq!(cells[6].parse::<f64>().unwrap(), wall, "{line}");
         }
         let table = dir.ok(&["query", "lambda", "--by", "mu"]).stdout;
         let lines: Vec<&str> = table.lines().collect();
@@ -212,7 +219,11 @@ mod end_to_end {
             (e1 * e1 + e2 * e2).sqrt() / 2.0,
             "{q}"
         );
-        assert_eq!((cells[3], cells[4]), ("2", "800"), "{q}");
+        // The scatter of the two runs counted, not of the repeats too.
+        let scatter = (m1 - m2).abs() / 2.0;
+        let got = cells[3].parse::<f64>().unwrap();
+        assert!((got - scatter).abs() <= 1e-12 * scatter, "{q}: {scatter}");
+        assert_eq!((cells[4], cells[5]), ("2", "800"), "{q}");
         assert!(
             q.stderr.contains("4 jobs repeat the runs of other jobs")
                 && q.stderr.contains("(left out: 3, 4, 5, 6)"),
