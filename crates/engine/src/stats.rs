@@ -12,7 +12,7 @@
 //! ```
 //!
 //! [`Blocks::drift`] compares the first and second halves of the run in units of their
-//! combined error: a steady state has |z| of order 1.
+//! combined error (each half's own blocking plateau): a steady state has |z| of order 1.
 
 use serde::{Deserialize, Serialize};
 
@@ -163,6 +163,18 @@ impl Blocks {
             .collect()
     }
 
+    /// The completed batches `from..to` alone.
+    fn part(&self, from: usize, to: usize) -> Blocks {
+        let d = self.dim;
+        Blocks {
+            dim: d,
+            batches: self.batches[from * d..to * d].to_vec(),
+            partial: vec![0.0; d],
+            partial_count: 0,
+            batch_len: self.batch_len,
+        }
+    }
+
     /// The same samples in batches twice as long (an odd last batch is dropped).
     fn coarsen(&self) -> Blocks {
         let d = self.dim;
@@ -236,16 +248,18 @@ impl Blocks {
     }
 
     /// Drift statistic of `f`: the difference of the estimates over the second and first
-    /// halves of the batches over its standard error. `None` with fewer than 8 batches.
+    /// halves of the batches over its standard error, each half's error from its own blocking
+    /// plateau ([`Blocks::estimate_many`]), as a whole run's is: errors from the finest batches
+    /// alone would inflate the z of a quantity that decorrelates over several of them (θ at
+    /// small μ in a short run), and flag a steady run. `None` with fewer than 8 batches.
     pub fn drift(&self, f: impl Fn(&[f64]) -> f64 + Copy) -> Option<f64> {
         let b = self.len();
         if b < 8 {
             return None;
         }
         let h = b / 2;
-        let g = |m: &[f64], out: &mut [f64]| out[0] = f(m);
-        let first = self.estimate_range(0, h, 1, &g)[0];
-        let second = self.estimate_range(b - h, b, 1, &g)[0];
+        let first = self.part(0, h).estimate(f);
+        let second = self.part(b - h, b).estimate(f);
         // A quantity conserved to rounding (T of an elastic gas) has errors of order 1e-15:
         // differences below 1e-9 of the value are not drift.
         let floor = 1e-9 * first.mean.abs().max(second.mean.abs());
@@ -313,6 +327,37 @@ mod tests {
             theory
         );
         assert!(est.mean.abs() < 4.0 * theory);
+    }
+
+    /// The half-run statistic of a stationary series whose correlation time is three of its
+    /// finest batches (as θ's is in short runs at small μ): under the null hypothesis z tends
+    /// to a standard normal, and with errors from the blocking plateau its spread stays near
+    /// it (root mean square 1.52 over these 200 series, 2 beyond |z| = 4: the plateau still
+    /// stops a little early at this length); with the finest batches' errors it read 2.09
+    /// and 14. AR(1) with correlation time 1/(1 − a) = 100 samples, 4096 samples each
+    /// (32-sample batches, 64 to a half).
+    #[test]
+    fn drift_of_a_slowly_correlated_stationary_series_is_of_order_one() {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
+        let a: f64 = 0.99;
+        let zs: Vec<f64> = (0..200)
+            .map(|_| {
+                let mut b = Blocks::new(1);
+                // Started in the stationary distribution (variance 1/(1 − a²)).
+                let x0: f64 = StandardNormal.sample(&mut rng);
+                let mut x = x0 / (1.0 - a * a).sqrt();
+                for _ in 0..4096 {
+                    let e: f64 = StandardNormal.sample(&mut rng);
+                    x = a * x + e;
+                    b.push(&[x]);
+                }
+                b.drift(|m| m[0]).unwrap()
+            })
+            .collect();
+        let rms = (zs.iter().map(|z| z * z).sum::<f64>() / zs.len() as f64).sqrt();
+        let beyond = zs.iter().filter(|z| z.abs() > 4.0).count();
+        assert!((0.7..1.8).contains(&rms), "root mean square z {rms}");
+        assert!(beyond <= 6, "{beyond} of 200 beyond |z| = 4");
     }
 
     #[test]
