@@ -30,7 +30,7 @@ pub enum Command {
     /// Jobs per state per sweep, throughput and ETA.
     Status(StatusArgs),
     /// A statistic ± its standard error against a parameter, one series per combination of
-    /// the other parameters that vary, replicas combined.
+    /// the other parameters that vary, replicas combined (with the error from their scatter).
     Query(QueryArgs),
     /// Draw a statistic against a parameter (like query) or one job's curve, as SVG or PNG.
     Plot(PlotArgs),

@@ -331,7 +331,7 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
                 x,
                 mean,
                 stderr: same.iter().map(|p| p.stderr * p.stderr).sum::<f64>().sqrt() / r,
-                scatter: scatter_error(same.iter().map(|p| p.mean), mean),
+                scatter: scatter_error(&same.iter().map(|p| p.mean).collect::<Vec<_>>()),
                 replicas: same.len(),
                 steady: same.iter().filter(|p| p.steady).count(),
                 cpp: same.iter().map(|p| p.cpp).sum(),
@@ -428,14 +428,18 @@ struct Output<'a> {
     rows: &'a [Row],
 }
 
-/// The standard error of the mean of `means` (whose mean is `mean`) from their scatter:
-/// the sample standard deviation over `√R`; NaN for fewer than two.
-fn scatter_error(means: impl ExactSizeIterator<Item = f64>, mean: f64) -> f64 {
+/// The standard error of the mean of `means` from their scatter: the sample standard
+/// deviation over `√R`; NaN for fewer than two.
+fn scatter_error(means: &[f64]) -> f64 {
     let r = means.len() as f64;
     if r < 2.0 {
         return f64::NAN;
     }
-    let ss: f64 = means.map(|m| (m - mean).powi(2)).sum();
+    // Deviations from the first (exactly 0 for equal means, which then have no scatter
+    // rather than a rounding one), then about their own mean.
+    let d: Vec<f64> = means.iter().map(|m| m - means[0]).collect();
+    let mean = d.iter().sum::<f64>() / r;
+    let ss: f64 = d.iter().map(|x| (x - mean).powi(2)).sum();
     (ss / (r - 1.0) / r).sqrt()
 }
 
@@ -600,6 +604,17 @@ impl Output<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The sample standard deviation over √R: for 1, 2 and 4, √(7/3)/√3 = √7/3 (the
+    /// population deviation, or no division by √R, would give another number at R = 3).
+    #[test]
+    fn scatter_is_the_sample_deviation_over_the_root_of_the_count() {
+        let got = scatter_error(&[1.0, 2.0, 4.0]);
+        assert!((got - 7f64.sqrt() / 3.0).abs() < 1e-15, "{got}");
+        assert_eq!(scatter_error(&[0.1, 0.1, 0.1]), 0.0);
+        assert_eq!(scatter_error(&[3.0, 5.0]), 1.0);
+        assert!(scatter_error(&[2.0]).is_nan() && scatter_error(&[]).is_nan());
+    }
 
     #[test]
     fn filters_parse_and_name_their_errors() {
