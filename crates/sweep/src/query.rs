@@ -325,13 +325,13 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
         .into_iter()
         .map(|(key, x, same)| {
             let r = same.len() as f64;
-            let mean = same.iter().map(|p| p.mean).sum::<f64>() / r;
+            let means: Vec<f64> = same.iter().map(|p| p.mean).collect();
             Row {
                 key,
                 x,
-                mean,
+                mean: means.iter().sum::<f64>() / r,
                 stderr: same.iter().map(|p| p.stderr * p.stderr).sum::<f64>().sqrt() / r,
-                scatter: scatter_error(&same.iter().map(|p| p.mean).collect::<Vec<_>>()),
+                scatter: scatter_error(&means),
                 replicas: same.len(),
                 steady: same.iter().filter(|p| p.steady).count(),
                 cpp: same.iter().map(|p| p.cpp).sum(),
