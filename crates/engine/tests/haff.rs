@@ -1,7 +1,9 @@
-//! The homogeneous cooling state (no shear, e < 1, smooth spheres) follows Haff's law,
+//! The homogeneous cooling state (no shear, e < 1). Smooth spheres follow Haff's law,
 //! `T(t) = T0 / (1 + t/τ)²` with `1/τ = (1 − e²) ν0 / 6` and `ν0 = 4 n d² g(d) √(π T0/m)` the
 //! Enskog collision frequency at the initial temperature (Haff 1983; Brilliantov & Pöschel,
 //! Kinetic Theory of Granular Gases, ch. 5, to first order in the Sonine correction).
+//! Perfectly rough ones follow the cooling of translations and spins of Huthmann & Zippelius
+//! (below).
 
 mod common;
 
@@ -61,4 +63,72 @@ fn samples_keep_pace_with_a_rough_gas_that_cools() {
         samples as f64 <= 8.0 * steady_cpp,
         "{samples} samples over {steady_cpp} collisions per particle"
     );
+}
+
+/// Perfectly rough spheres (β = 1, μ = ∞) cool with their spins. Averaged over Maxwellian
+/// velocities and spins (Huthmann & Zippelius, Phys. Rev. E 56, R6275, 1997; Luding, Huthmann,
+/// McNamara & Zippelius, Phys. Rev. E 58, 3416, 1998), per collision per particle `n`:
+/// `dT/dn = −(4/3)(A T − B θ)` and `dθ/dn = (4/3)(B T − C θ)`, with `η = q(1+β)/(2(1+q))`,
+/// `A = (1−e²)/4 + η(1−η)`, `B = η²/q`, `C = (η/q)(1 − η/q)` and `q = 4I/(md²)`. After a few
+/// collisions per particle θ/T settles at the positive root `r` of `B r² + (C − A) r − B = 0`,
+/// and both temperatures fall as `exp(−(4/3)(A − B r) n)`. At β = 1 the Boltzmann equation's
+/// own values lie within ~0.3% of these (Santos, Kremer & dos Santos, Phys. Fluids 23,
+/// 030604, 2011); at β = 0 they lie 3–8% below, and docs/validation.md compares that case with
+/// a direct simulation of the Boltzmann equation instead. The cases differ in e and in q, so
+/// that the normal, tangential and rotational shares of each collision all enter.
+#[test]
+fn rough_gas_cools_as_kinetic_theory_says() {
+    for (e, q, seed) in [(0.9_f64, 0.4_f64, 3), (0.7, 0.1, 4)] {
+        let eta = q * (1.0 + 1.0) / (2.0 * (1.0 + q));
+        let a = (1.0 - e * e) / 4.0 + eta * (1.0 - eta);
+        let b = eta * eta / q;
+        let c = eta / q * (1.0 - eta / q);
+        let ratio = ((a - c) + ((a - c).powi(2) + 4.0 * b * b).sqrt()) / (2.0 * b);
+        let rate = 4.0 / 3.0 * (a - b * ratio);
+
+        let mut s = scene(2000, 0.01, e, 1.0, f64::INFINITY, 0.0);
+        s.inertia = q;
+        s.seed = seed;
+        s.collisions = 150.0;
+        s.discard = 50.0;
+        s.observables = ObservableSet::parse_list("T,theta,evolution").unwrap();
+        let mut eng = Engine::new(&s).unwrap();
+        eng.run().unwrap();
+        let r = eng.report();
+        let evo = &r.curves["evolution"];
+        // From 30 collisions per particle on: the ratio relaxes at ~0.5 per collision per
+        // particle here, 20 times faster than the gas cools.
+        let points: Vec<(f64, f64, f64)> = evo
+            .x
+            .iter()
+            .zip(&evo.y["T"])
+            .zip(&evo.y["theta"])
+            .map(|((&n, &t), &th)| (n, t, th))
+            .filter(|p| p.0 >= 30.0)
+            .collect();
+        assert!(points.len() > 100, "{} points", points.len());
+        let k = points.len() as f64;
+        let measured_ratio = points.iter().map(|p| p.2 / p.1).sum::<f64>() / k;
+        // The least-squares slope of ln T against n.
+        let (nm, lm) = (
+            points.iter().map(|p| p.0).sum::<f64>() / k,
+            points.iter().map(|p| p.1.ln()).sum::<f64>() / k,
+        );
+        let slope = points
+            .iter()
+            .map(|p| (p.0 - nm) * (p.1.ln() - lm))
+            .sum::<f64>()
+            / points.iter().map(|p| (p.0 - nm).powi(2)).sum::<f64>();
+        // Measured within 1% of both over four seeds (single runs of N = 2000 scatter by
+        // ~0.5%: docs/validation.md).
+        assert!(
+            (measured_ratio / ratio - 1.0).abs() < 0.025,
+            "e {e}, q {q}: θ/T = {measured_ratio}, theory {ratio}"
+        );
+        assert!(
+            (-slope / rate - 1.0).abs() < 0.02,
+            "e {e}, q {q}: d ln T/dn = {slope}, theory {}",
+            -rate
+        );
+    }
 }
