@@ -26,6 +26,38 @@ fn temperature_ratio_follows_eq15_at_e_1() {
     }
 }
 
+/// Energy balance of the steady shear flow: the work of the shear on the peculiar motion,
+/// `−γ P_xy` per unit volume and time, is what the collisions dissipate. The two come from
+/// separate measurements (the kinetic and collisional stress, and the loss of each collision),
+/// so a wrong factor or sign in either, or energy gained or lost at the Lees–Edwards faces,
+/// breaks it; at φ = 0.1 the collisional stress is a large part of `P_xy`. What a run's
+/// window leaves unbalanced is the change of the gas's energy over it, a few per cent of the
+/// energy against ~10² times the energy dissipated: measured within 0.1%, where 10% less
+/// collisional stress is 2.4% off at φ = 0.1 (docs/observables.md).
+#[test]
+fn shear_work_is_dissipated_by_the_collisions() {
+    for (phi, e, beta0, mu, gamma) in [
+        (0.01, 0.9, 0.0, 0.1, 1.0),
+        (0.1, 0.7, -1.0, 0.0, 0.5),
+        (0.05, 0.5, 0.5, f64::INFINITY, 2.0),
+    ] {
+        let mut s = scene(500, phi, e, beta0, mu, gamma);
+        s.collisions = 800.0;
+        s.discard = 300.0;
+        s.observables =
+            granular_engine::ObservableSet::parse_list("T,pressure.xy,dissipation_rate").unwrap();
+        let (_, r) = run(&s);
+        let (pxy, loss) = (stat(&r, "pressure.xy"), stat(&r, "dissipation_rate"));
+        let work = -gamma * pxy.mean;
+        assert!(
+            (work / loss.mean - 1.0).abs() < 0.005,
+            "φ {phi}, e {e}, β0 {beta0}, μ {mu}, γ {gamma}: −γ P_xy = {work}, dissipation {} ± {}",
+            loss.mean,
+            loss.stderr
+        );
+    }
+}
+
 /// The mean streamwise velocity, binned in y over many snapshots, is γ(y − L/2).
 #[test]
 fn streamwise_profile_is_linear_with_the_shear_rate() {
