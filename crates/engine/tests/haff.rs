@@ -7,9 +7,9 @@
 
 mod common;
 
-use common::scene;
+use common::{run, scene};
 use granular_engine::sim::enskog_collision_frequency;
-use granular_engine::{Engine, ObservableSet};
+use granular_engine::ObservableSet;
 
 #[test]
 fn homogeneous_cooling_follows_haffs_law() {
@@ -18,9 +18,7 @@ fn homogeneous_cooling_follows_haffs_law() {
     s.collisions = 60.0;
     s.discard = 0.0;
     s.observables = ObservableSet::parse_list("T,evolution").unwrap();
-    let mut eng = Engine::new(&s).unwrap();
-    eng.run().unwrap();
-    let r = eng.report();
+    let (_, r) = run(&s);
     let evo = &r.curves["evolution"];
     let (time, temp) = (&evo.y["time"], &evo.y["T"]);
     // Haff's law is self-similar: start it at the first sample (t1, T1).
@@ -52,9 +50,7 @@ fn samples_keep_pace_with_a_rough_gas_that_cools() {
     let mut s = scene(300, 0.01, 0.97, 0.0, f64::INFINITY, 0.0);
     s.collisions = 300.0;
     s.discard = 100.0;
-    let mut eng = Engine::new(&s).unwrap();
-    eng.run().unwrap();
-    let r = eng.report();
+    let (eng, r) = run(&s);
     let t_end = r.stats.iter().find(|(n, _)| n == "T").unwrap().1.mean;
     assert!(t_end < 1e-4, "the gas cooled to T = {t_end}");
     let samples = eng.counters().samples;
@@ -78,23 +74,22 @@ fn samples_keep_pace_with_a_rough_gas_that_cools() {
 /// that the normal, tangential and rotational shares of each collision all enter.
 #[test]
 fn rough_gas_cools_as_kinetic_theory_says() {
+    let beta = 1.0;
     for (e, q, seed) in [(0.9_f64, 0.4_f64, 3), (0.7, 0.1, 4)] {
-        let eta = q * (1.0 + 1.0) / (2.0 * (1.0 + q));
+        let eta = q * (1.0 + beta) / (2.0 * (1.0 + q));
         let a = (1.0 - e * e) / 4.0 + eta * (1.0 - eta);
         let b = eta * eta / q;
         let c = eta / q * (1.0 - eta / q);
         let ratio = ((a - c) + ((a - c).powi(2) + 4.0 * b * b).sqrt()) / (2.0 * b);
         let rate = 4.0 / 3.0 * (a - b * ratio);
 
-        let mut s = scene(2000, 0.01, e, 1.0, f64::INFINITY, 0.0);
+        let mut s = scene(2000, 0.01, e, beta, f64::INFINITY, 0.0);
         s.inertia = q;
         s.seed = seed;
         s.collisions = 150.0;
         s.discard = 50.0;
         s.observables = ObservableSet::parse_list("T,theta,evolution").unwrap();
-        let mut eng = Engine::new(&s).unwrap();
-        eng.run().unwrap();
-        let r = eng.report();
+        let (_, r) = run(&s);
         let evo = &r.curves["evolution"];
         // From 30 collisions per particle on: the ratio relaxes at ~0.5 per collision per
         // particle here, 20 times faster than the gas cools.
