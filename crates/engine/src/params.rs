@@ -28,8 +28,12 @@ pub struct Scene {
     /// (Sec. II A) exactly. Serialised as the string `"inf"` when infinite.
     #[serde(with = "mu_serde")]
     pub mu: f64,
-    /// Shear rate `γ` of the Lees–Edwards uniform shear flow, ≥ 0 (0: homogeneous cooling state,
-    /// or equilibrium when no collision dissipates). Default 1.
+    /// Shear rate `γ` of the Lees–Edwards uniform shear flow: 0 (homogeneous cooling state, or
+    /// equilibrium when no collision dissipates) or in [`SHEAR_MIN`, `SHEAR_MAX`]. Default 1.
+    /// Hard spheres have no time scale of their own, so `γ` is the unit of time: the initial
+    /// temperature is `(γ d)²` and `tc` is in units of `1/γ`, and a scene at `γ` runs the scene
+    /// at `γ = 1` with every time divided by `γ` and every speed multiplied by it
+    /// ([`Scene::speed_unit`]).
     #[serde(default = "default_shear")]
     pub shear: f64,
     /// Reduced moment of inertia `𝓘 = 4 I/(m d²)` in (0, 2/3]; 2/5 (solid sphere) by default.
@@ -43,7 +47,8 @@ pub struct Scene {
     pub seed: u64,
     /// Duration `t_c` of the TC model of Luding & McNamara: a collision of a sphere whose
     /// previous collision was less than `t_c` ago is elastic and smooth. Default 1e-6 (in units of
-    /// `1/γ`, or of the initial thermal time `d/√T0` without shear). 0 disables it.
+    /// `1/γ`, or without shear of the initial thermal time `d/√T0`, with `T0 = 1`). 0 disables
+    /// it.
     #[serde(default = "default_tc")]
     pub tc: f64,
     /// Cell edge of the neighbour grid in units of `d` (≥ 1); `None` picks one for the density.
@@ -121,6 +126,18 @@ pub const PHI_MAX: f64 = 0.74;
 /// φ = 0.01, so the crossings per collision grow as φ^(−2/3) (57 at φ = 0.001,
 /// docs/performance.md); at φ = 1e-6 some 5 700, and a run would never end much below.
 pub const PHI_MIN: f64 = 1e-6;
+/// Smallest and largest non-zero shear rates: `γ` is only the unit of time, and within these
+/// bounds the speeds (`~γL`), their squares and the energies stay many decades away from
+/// overflow and underflow at any accepted `N` and `φ`.
+pub const SHEAR_MIN: f64 = 1e-6;
+/// See [`SHEAR_MIN`].
+pub const SHEAR_MAX: f64 = 1e6;
+/// Most collisions of a run (`collisions × N/2`): counters and collision limits stay exact
+/// integers in an `f64` below 2^53 ≈ 9 × 10^15; 10^15 collisions take decades at 10^6 a second.
+pub const MAX_TOTAL_COLLISIONS: f64 = 1e15;
+/// Most shells of g(r) and of the velocity correlations (`gr_rmax / gr_dr`); the paper's
+/// figures use 100, and every sample keeps a count per shell and observable.
+pub const MAX_GR_SHELLS: f64 = 1e4;
 /// Most spheres of a scene: ~20 GB of engine state at ~200 bytes a sphere (docs/performance.md),
 /// and far below the range of the engine's `u32` sphere ids and calendar nodes (`3n + 2`).
 pub const MAX_N: usize = 100_000_000;
@@ -175,14 +192,21 @@ impl Scene {
         if self.mu.is_nan() || self.mu < 0.0 {
             return Err(bad("mu", self.mu, "a number ≥ 0 or inf"));
         }
-        if !(self.shear.is_finite() && self.shear >= 0.0) {
-            return Err(bad("shear", self.shear, "a finite number ≥ 0"));
+        if !(self.shear == 0.0 || (SHEAR_MIN..=SHEAR_MAX).contains(&self.shear)) {
+            return Err(bad("shear", self.shear, "0 or a number in [1e-6, 1e6]"));
         }
         if !(self.inertia > 0.0 && self.inertia <= 2.0 / 3.0 + 1e-12) {
             return Err(bad("inertia", self.inertia, "a number in (0, 2/3]"));
         }
         if !(self.collisions.is_finite() && self.collisions > 0.0) {
             return Err(bad("collisions", self.collisions, "a finite number > 0"));
+        }
+        if self.collisions * self.n as f64 / 2.0 > MAX_TOTAL_COLLISIONS {
+            return Err(bad(
+                "collisions",
+                self.collisions,
+                "a number with collisions × n/2 ≤ 10^15 collisions in all",
+            ));
         }
         if !(self.discard.is_finite() && self.discard >= 0.0 && self.discard < self.collisions) {
             return Err(bad(
@@ -230,6 +254,13 @@ impl Scene {
         if !(self.gr_dr.is_finite() && self.gr_dr > 0.0 && self.gr_dr < self.gr_rmax) {
             return Err(bad("gr_dr", self.gr_dr, "a number in (0, gr_rmax)"));
         }
+        if self.gr_rmax / self.gr_dr > MAX_GR_SHELLS {
+            return Err(bad(
+                "gr_dr",
+                self.gr_dr,
+                "a number ≥ gr_rmax/10^4 (at most 10^4 shells)",
+            ));
+        }
         for (name, &target) in &self.targets {
             let o = Observable::from_name(name)
                 .map_err(|_| SceneError::UnknownObservable(name.clone()))?;
@@ -255,6 +286,17 @@ impl Scene {
             }
         }
         Ok(())
+    }
+
+    /// The unit of speed: `γ d` under shear, else the initial thermal speed `√T0 = 1`. The
+    /// initial temperatures are its square and `tc` is in units of `d` over it, so that `γ`
+    /// is only the unit of time (`tests/shear.rs` runs a scene at three rates).
+    pub fn speed_unit(&self) -> f64 {
+        if self.shear > 0.0 {
+            self.shear
+        } else {
+            1.0
+        }
     }
 
     /// Box edge `L = (N π / (6 φ))^{1/3}` of the cubic periodic box.
@@ -299,6 +341,9 @@ impl Scene {
 pub fn fmt_value(v: f64) -> String {
     if v.is_infinite() {
         if v > 0.0 { "inf" } else { "-inf" }.to_string()
+    } else if v != 0.0 && !(1e-4..1e15).contains(&v.abs()) {
+        // `1e200`, not two hundred digits.
+        format!("{v:e}")
     } else {
         format!("{v}")
     }
@@ -369,9 +414,42 @@ mod tests {
         let mut bad = s.clone();
         bad.n = MAX_N + 1;
         assert!(bad.validate().unwrap_err().to_string().starts_with("n: "));
-        let mut bad = s;
+        let mut bad = s.clone();
         bad.mu = -1.0;
         assert!(bad.validate().unwrap_err().to_string().contains("mu"));
+        // The shear rate is the unit of time: 0, or within decades of 1 on either side.
+        for (shear, ok) in [
+            (0.0, true),
+            (1e-6, true),
+            (1e6, true),
+            (1e-7, false),
+            (2e6, false),
+        ] {
+            let mut t = s.clone();
+            t.shear = shear;
+            assert_eq!(t.validate().is_ok(), ok, "shear {shear}");
+        }
+        let mut bad = s.clone();
+        bad.shear = 1e200;
+        assert_eq!(
+            bad.validate().unwrap_err().to_string(),
+            "shear: expected 0 or a number in [1e-6, 1e6], got 1e200"
+        );
+        // At most 10^4 shells of g(r), and 10^15 collisions in all.
+        let mut t = s.clone();
+        t.gr_dr = t.gr_rmax / 1e4;
+        t.validate().unwrap();
+        t.gr_dr = 1e-9;
+        assert!(t.validate().unwrap_err().to_string().starts_with("gr_dr: "));
+        let mut t = s;
+        t.collisions = 2e12; // 10^15 collisions of N = 1000
+        t.validate().unwrap();
+        t.collisions = 2.1e12;
+        assert!(t
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("collisions: "));
     }
 
     #[test]

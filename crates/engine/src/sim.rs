@@ -105,9 +105,6 @@ const PLAIN: u8 = 0;
 const LAB: u8 = 1;
 const MOVING: u8 = 2;
 
-/// Initial temperatures `T0 = θ0` (units of the initial state).
-const T0: f64 = 1.0;
-
 /// The predicted events of one sphere.
 #[derive(Clone, Copy, Debug)]
 struct Predicted {
@@ -168,6 +165,8 @@ pub struct Engine {
     pub(crate) counters: Counters,
     pub(crate) next_sample: f64,
     pub(crate) dt_sample: f64,
+    /// The TC model's duration in the engine's time: `scene.tc` over the unit of speed.
+    tc: f64,
     pub(crate) last_sample_t: f64,
     pub(crate) last_counters: Counters,
     pub(crate) lay: Layout,
@@ -268,8 +267,11 @@ impl Engine {
         let l = scene.box_length();
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(scene.seed);
         let pos = init::positions(n, l, scene.phi, &mut rng)?;
-        let mut vel = init::gaussian_vectors(n, T0, &mut rng);
-        let spin = init::gaussian_vectors(n, 4.0 * T0 / scene.inertia, &mut rng);
+        // Initial temperatures `T0 = θ0 = (γ d)²` (1 without shear): `√T0` is exactly `γ`.
+        let u = scene.speed_unit();
+        let t0 = u * u;
+        let mut vel = init::gaussian_vectors(n, t0, &mut rng);
+        let spin = init::gaussian_vectors(n, 4.0 * t0 / scene.inertia, &mut rng);
         let mut e = Self::empty(scene.clone(), rng);
         let m = e.cells.m();
         let comoving = match frame {
@@ -297,7 +299,7 @@ impl Engine {
             .collect();
         e.spin = spin;
         e.t_last = vec![f64::NEG_INFINITY; n];
-        e.dt_sample = 1.0 / enskog_collision_frequency(scene.phi, T0);
+        e.dt_sample = 1.0 / enskog_collision_frequency(scene.phi, t0);
         e.next_sample = e.dt_sample;
         let (en, p) = e.energy_momentum();
         e.e0 = en;
@@ -334,6 +336,7 @@ impl Engine {
             counters: Counters::default(),
             next_sample: 0.0,
             dt_sample: 0.0,
+            tc: scene.tc / scene.speed_unit(),
             last_sample_t: 0.0,
             last_counters: Counters::default(),
             blocks: Blocks::new(lay.dim),
@@ -579,7 +582,7 @@ impl Engine {
         let mut dv = sub(self.kin[ju].v, self.kin[iu].v);
         self.bnd.nearest_image(&mut dr, &mut dv, now);
         let k = scale(1.0 / norm2(dr).sqrt(), dr);
-        let tc = self.scene.tc;
+        let tc = self.tc;
         // The TC model switches dissipation off; a conservative scene has none to switch off.
         let tc_fired = tc > 0.0
             && !self.conservative

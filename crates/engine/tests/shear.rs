@@ -5,6 +5,7 @@ mod common;
 
 use common::{close, min_pair_distance, run, scene, stat};
 use granular_engine::observables::theory::temperature_ratio_eq15 as eq15;
+use granular_engine::observables::Observable;
 use granular_engine::{Engine, Status};
 
 #[test]
@@ -159,6 +160,81 @@ fn results_do_not_depend_on_the_cell_size() {
             x.stderr,
             y.mean,
             y.stderr
+        );
+    }
+}
+
+/// Hard spheres have no time scale of their own, so the shear rate is only the unit of time:
+/// a scene at γ is the scene at γ = 1 with every time divided by γ and every speed multiplied
+/// by it (dimensional analysis; the initial temperatures are (γd)² and `tc` is in units of
+/// 1/γ). At rates that are powers of two every such scaling is exact in binary floating point,
+/// so the runs must agree bit for bit: the same events, and T/γ², θ/γ², θ/(θ+T), Λ, −P_xy/γ²
+/// and the collision frequency over γ the same to the last bit. At γ = 3 rounding makes the
+/// trajectory part, and the steady state must agree within its errors.
+#[test]
+fn the_shear_rate_is_only_the_unit_of_time() {
+    let at = |gamma: f64| {
+        let mut s = scene(300, 0.02, 0.7, 0.3, 0.5, gamma);
+        s.collisions = 600.0;
+        s.discard = 200.0;
+        s.observables = [
+            "T",
+            "theta",
+            "ratio",
+            "lambda",
+            "pressure.xy",
+            "collision_frequency",
+        ]
+        .iter()
+        .map(|n| Observable::from_name(n).unwrap())
+        .collect();
+        let (e, r) = run(&s);
+        let c = e.counters();
+        let events = (c.collisions, c.events, c.cell_crossings, c.stale, c.sliding);
+        // Each statistic in the units of γ = 1: its scaling with γ, by its dimension.
+        let scaled: Vec<(f64, f64)> = [
+            ("T", 2),
+            ("theta", 2),
+            ("ratio", 0),
+            ("lambda", 0),
+            ("pressure.xy", 2),
+            ("collision_frequency", 1),
+        ]
+        .iter()
+        .map(|&(name, power)| {
+            let x = stat(&r, name);
+            let unit = gamma.powi(power);
+            (x.mean / unit, x.stderr / unit)
+        })
+        .collect();
+        (events, scaled, r.steady)
+    };
+    let (events, unit, steady) = at(1.0);
+    assert!(steady);
+    for gamma in [1024.0, 1.0 / 1024.0] {
+        let (ev, scaled, _) = at(gamma);
+        assert_eq!(ev, events, "γ {gamma}: other events");
+        for (a, b) in scaled.iter().zip(&unit) {
+            assert_eq!(
+                a.0.to_bits(),
+                b.0.to_bits(),
+                "γ {gamma}: {} against {}",
+                a.0,
+                b.0
+            );
+        }
+    }
+    let (_, scaled, steady) = at(3.0);
+    assert!(steady);
+    for (i, (a, b)) in scaled.iter().zip(&unit).enumerate() {
+        let sigma = (a.1 * a.1 + b.1 * b.1).sqrt();
+        assert!(
+            close(a.0, b.0, sigma, 4.0, 1e-9),
+            "statistic {i}: {} ± {} at γ = 3 against {} ± {} at γ = 1",
+            a.0,
+            a.1,
+            b.0,
+            b.1
         );
     }
 }

@@ -257,9 +257,10 @@ pub struct SimArgs {
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub beta0: f64,
     /// Coulomb friction μ ≥ 0, or `inf` for the constant-β model.
-    #[arg(long, default_value = "inf", value_parser = parse_mu, allow_negative_numbers = true)]
+    #[arg(long, default_value = "inf", value_parser = parse_mu, allow_hyphen_values = true)]
     pub mu: f64,
-    /// Shear rate γ ≥ 0 (0: no shear, homogeneous cooling or equilibrium).
+    /// Shear rate γ: 0 (no shear: homogeneous cooling or equilibrium) or in [1e-6, 1e6]. It is
+    /// the unit of time (the initial temperature is (γd)²), so only 0 or not changes the physics.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub shear: f64,
     /// Run length in collisions per particle (2 × collisions / N).
@@ -275,8 +276,9 @@ pub struct SimArgs {
     /// Reduced moment of inertia 4I/(m d²), in (0, 2/3]; 0.4 is a solid sphere.
     #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]
     pub inertia: f64,
-    /// TC-model duration: a collision within this time of a sphere's previous one is elastic
-    /// and smooth (e = 1, β = −1: no spin change).
+    /// TC-model duration, in units of 1/γ (without shear, of the initial thermal time): a
+    /// collision within this time of a sphere's previous one is elastic and smooth (e = 1,
+    /// β = −1: no spin change).
     #[arg(long, default_value_t = 1e-6, allow_negative_numbers = true)]
     pub tc: f64,
     /// Cell edge of the neighbour grid in diameters (≥ 1); chosen for the density if absent.
