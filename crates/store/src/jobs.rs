@@ -94,7 +94,10 @@ impl Store {
     /// Claimable are: a `pending` job with `attempts < max_attempts`; a `pending` job put
     /// back by [`Store::release_job`], whatever its attempts, since resuming it is not a
     /// new attempt; a `running` job whose heartbeat is older than `now - stale_after_s`
-    /// (its worker died) with `attempts < max_attempts`; a `failed` job with `attempts <
+    /// (its worker died), or later than `now + stale_after_s` (a heartbeat from the future:
+    /// a clock set back, or a damaged store; a live worker that still holds the job learns
+    /// of the takeover at its next [`Store::heartbeat`] and stops), with `attempts <
+    /// max_attempts`; a `failed` job with `attempts <
     /// max_attempts` (a run that allows more attempts than it had retries it). A stale
     /// `running` job that has no attempt left is marked `failed` instead, with an error
     /// naming its worker ([`Store::fail_abandoned`]). Pending and failed jobs without
@@ -116,23 +119,23 @@ impl Store {
         check_nonempty("worker", worker)?;
         check_amount("now", now)?;
         check_stale_after(stale_after_s)?;
-        let cutoff = now - stale_after_s;
+        let (cutoff, ahead) = (now - stale_after_s, now + stale_after_s);
         let tx = self
             .conn
             .transaction_with_behavior(TransactionBehavior::Immediate)?;
-        fail_exhausted_stale(&tx, cutoff, max_attempts)?;
+        fail_exhausted_stale(&tx, (cutoff, ahead), max_attempts)?;
 
         let pick = format!(
             "SELECT id, hash, scene, state, attempts, released, worker, heartbeat, last_error
              FROM {JOBS}
              WHERE (state = 'pending' AND (released = 1 OR attempts < ?1))
-                OR (state = 'running' AND heartbeat < ?2 AND attempts < ?1)
+                OR (state = 'running' AND (heartbeat < ?2 OR heartbeat > ?3) AND attempts < ?1)
                 OR (state = 'failed' AND attempts < ?1)
              ORDER BY id LIMIT 1"
         );
         let picked = tx
             .prepare_cached(&pick)?
-            .query_row((max_attempts, cutoff), |r| {
+            .query_row((max_attempts, cutoff, ahead), |r| {
                 Ok((
                     r.get::<_, JobId>(0)?,
                     r.get::<_, String>(1)?,
@@ -268,7 +271,11 @@ impl Store {
         let tx = self
             .conn
             .transaction_with_behavior(TransactionBehavior::Immediate)?;
-        let failed = fail_exhausted_stale(&tx, now - stale_after_s, max_attempts)?;
+        let failed = fail_exhausted_stale(
+            &tx,
+            (now - stale_after_s, now + stale_after_s),
+            max_attempts,
+        )?;
         tx.commit()?;
         Ok(failed)
     }
@@ -375,24 +382,24 @@ fn check_stale_after(stale_after_s: f64) -> Result<()> {
     Ok(())
 }
 
-/// Marks `failed` the running jobs whose worker stopped heartbeating before `cutoff` and
-/// that have no attempt left (their checkpoints kept); returns each with its error and
-/// attempts.
+/// Marks `failed` the running jobs whose worker stopped heartbeating before `cutoff` (or whose
+/// heartbeat lies beyond `ahead`, in the future) and that have no attempt left (their
+/// checkpoints kept); returns each with its error and attempts.
 fn fail_exhausted_stale(
     conn: &Connection,
-    cutoff: f64,
+    (cutoff, ahead): (f64, f64),
     max_attempts: u32,
 ) -> Result<Vec<(JobId, String, u32)>> {
     let sql = format!(
         "UPDATE {JOBS} SET state = 'failed', finished_at = ?3,
              last_error = printf('worker %s stopped sending heartbeats (last at unix time %.0f) \
                                   during attempt %d of %d', worker, heartbeat, attempts, ?1)
-         WHERE state = 'running' AND heartbeat < ?2 AND attempts >= ?1
+         WHERE state = 'running' AND (heartbeat < ?2 OR heartbeat > ?4) AND attempts >= ?1
          RETURNING id, last_error, attempts"
     );
     let mut stmt = conn.prepare_cached(&sql)?;
     let failed = stmt
-        .query_map((max_attempts, cutoff, unix_now()), |r| {
+        .query_map((max_attempts, cutoff, unix_now(), ahead), |r| {
             Ok((r.get(0)?, r.get(1)?, r.get(2)?))
         })?
         .collect::<rusqlite::Result<Vec<_>>>()?;

@@ -199,6 +199,7 @@ impl Store {
             conn.pragma_update(None, "foreign_keys", true)?;
             migrations::migrate(conn, migrations::MIGRATIONS, &path)?;
             migrations::check_tables(conn, &path)?;
+            migrations::check_objects(conn, &path)?;
             conn.set_prepared_statement_cache_capacity(64);
             Ok(())
         };
@@ -220,8 +221,10 @@ impl Store {
         self.conn.is_readonly(MAIN_DB).unwrap_or(false)
     }
 
-    /// Checks every page of the file with `PRAGMA quick_check`, without writing: corrupt pages
-    /// are a [`StoreError::Damaged`] naming the first problem. Reads the whole file, so it
+    /// Checks every page of the file with `PRAGMA quick_check`, and every value against the
+    /// type its column holds (text where a number belongs, a negative standard error…),
+    /// without writing: corrupt pages or values are a [`StoreError::Damaged`] naming the
+    /// first problem. Reads the whole file, so it
     /// takes about as long as reading the file from disk (the page cache makes repeats cheap).
     pub fn check_integrity(&self) -> Result<()> {
         let rows = || -> rusqlite::Result<Vec<String>> {
@@ -234,7 +237,9 @@ impl Store {
             reason,
         };
         match rows() {
-            Ok(rows) if rows.len() == 1 && rows[0] == "ok" => Ok(()),
+            Ok(rows) if rows.len() == 1 && rows[0] == "ok" => {
+                migrations::check_values(&self.conn, &self.path)
+            }
             Ok(rows) => {
                 // The problems, one a line; the first row starts "*** in database main ***".
                 let problems: Vec<&str> = rows

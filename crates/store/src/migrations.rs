@@ -238,6 +238,131 @@ pub(crate) fn check_tables(conn: &Connection, path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// A schema object: type, name, table and SQL text.
+type Object = (String, String, String, Option<String>);
+
+/// The named objects of a schema other than tables (indexes, views, triggers) and SQLite's
+/// own.
+fn other_objects(conn: &Connection) -> Result<Vec<Object>> {
+    let mut stmt = conn.prepare(
+        "SELECT type, name, tbl_name, sql FROM sqlite_master
+         WHERE type <> 'table' AND name NOT LIKE 'sqlite_%' ORDER BY type, name",
+    )?;
+    let rows = stmt.query_map([], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?)))?;
+    Ok(rows.collect::<rusqlite::Result<_>>()?)
+}
+
+/// Refuses a store whose own indexes are not those the migrations make (one dropped or
+/// redefined: claims and queries would still work, slowly, or not as planned), or that has
+/// a trigger (which could change what the store writes). A table, index or view of the
+/// user's own beside ours is left alone.
+pub(crate) fn check_objects(conn: &Connection, path: &Path) -> Result<()> {
+    let damaged = |reason: String| StoreError::Damaged {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let mut reference = Connection::open_in_memory()?;
+    migrate(&mut reference, MIGRATIONS, Path::new(":memory:"))?;
+    let found = other_objects(conn)?;
+    for ours in other_objects(&reference)? {
+        match found.iter().find(|o| o.0 == ours.0 && o.1 == ours.1) {
+            None => return Err(damaged(format!("{} {} is missing", ours.0, ours.1))),
+            Some(o) if *o != ours => {
+                return Err(damaged(format!(
+                    "{} {} is not as its version makes it",
+                    ours.0, ours.1
+                )))
+            }
+            Some(_) => {}
+        }
+    }
+    if let Some(t) = found.iter().find(|o| o.0 == "trigger") {
+        return Err(damaged(format!("trigger {} on {} is not ours", t.1, t.2)));
+    }
+    Ok(())
+}
+
+/// Refuses a store with a value that its column cannot hold: text or a blob where a number
+/// belongs, a fraction where an integer does, a number where text does (SQLite keeps what it
+/// is given, whatever the declared type), a negative count of blocks or a negative standard
+/// error. Such a value was not written by this program; reading it would fail later, with
+/// SQLite's words, some commands after others had written to the store. Names the first such
+/// value by table, column and row. One pass over each table.
+pub(crate) fn check_values(conn: &Connection, path: &Path) -> Result<()> {
+    for table in TABLES {
+        let mut stmt =
+            conn.prepare("SELECT name, type, \"notnull\" FROM pragma_table_info(?1) ORDER BY cid")?;
+        let cols: Vec<(String, String, bool)> = stmt
+            .query_map([table], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)))?
+            .collect::<rusqlite::Result<_>>()?;
+        let rules: Vec<(String, String)> = cols
+            .iter()
+            .map(|(name, ty, notnull)| {
+                let types = match ty.as_str() {
+                    "INTEGER" => "'integer'",
+                    "REAL" => "'integer', 'real'",
+                    "TEXT" => "'text'",
+                    _ => "'blob'",
+                };
+                let null = if *notnull { "" } else { ", 'null'" };
+                let mut bad = format!("typeof(\"{name}\") NOT IN ({types}{null})");
+                if name == "blocks" || name == "stderr" {
+                    bad = format!("({bad} OR \"{name}\" < 0)");
+                }
+                (name.clone(), bad)
+            })
+            .collect();
+        let any = rules
+            .iter()
+            .map(|r| r.1.as_str())
+            .collect::<Vec<_>>()
+            .join(" OR ");
+        let row_of = if cols.iter().any(|c| c.0 == "job_id") {
+            "job_id"
+        } else {
+            "id"
+        };
+        let any_bad: bool = conn.query_row(
+            &format!("SELECT EXISTS (SELECT 1 FROM {table} WHERE {any})"),
+            [],
+            |r| r.get(0),
+        )?;
+        if !any_bad {
+            continue;
+        }
+        for (name, bad) in &rules {
+            let hit: Option<(rusqlite::types::Value, String, String)> = conn
+                .query_row(
+                    &format!(
+                        "SELECT \"{row_of}\", typeof(\"{name}\"), substr(quote(\"{name}\"), 1, 24)
+                         FROM {table} WHERE {bad} LIMIT 1"
+                    ),
+                    [],
+                    |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?)),
+                )
+                .map(Some)
+                .or_else(|e| match e {
+                    rusqlite::Error::QueryReturnedNoRows => Ok(None),
+                    e => Err(e),
+                })?;
+            if let Some((row, kind, value)) = hit {
+                let row = match row {
+                    rusqlite::types::Value::Integer(i) => i.to_string(),
+                    other => format!("{other:?}"),
+                };
+                return Err(StoreError::Damaged {
+                    path: path.to_path_buf(),
+                    reason: format!(
+                        "{table}.{name} of {row_of} {row} holds {kind} {value}, which no store \
+                         of this version holds there"
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
 fn check_version(found: i64, path: &Path) -> Result<()> {
     if found > i64::from(SCHEMA_VERSION) {
         Err(StoreError::NewerSchema {

@@ -103,6 +103,33 @@ fn a_stale_running_job_is_taken_over() {
 }
 
 #[test]
+fn a_heartbeat_from_the_future_is_stale_too() {
+    // A clock set back (or a damaged store) leaves a heartbeat later than now: within the
+    // staleness limit it may be a live worker's, beyond it no worker can have sent it, and
+    // waiting for it to age would wait for as long as it lies ahead.
+    let (mut store, _, ids) = planned(1);
+    let job = ids[0];
+    store.claim_job("a", 1000.0, 60.0, 3).unwrap().unwrap();
+    assert!(store.heartbeat(job, "a", 5000.0, 10.0, 1.0).unwrap());
+    assert!(store.claim_job("b", 4950.0, 60.0, 3).unwrap().is_none());
+    let taken = store.claim_job("b", 1100.0, 60.0, 3).unwrap().unwrap();
+    assert_eq!(taken.job, job);
+    assert_eq!(
+        taken.origin,
+        ClaimOrigin::Stale {
+            previous_worker: "a".into(),
+            last_heartbeat: 5000.0
+        }
+    );
+    // The worker that wrote it has lost the job; with no attempt left it fails instead.
+    assert!(!store.heartbeat(job, "a", 1101.0, 11.0, 1.1).unwrap());
+    assert!(store.heartbeat(job, "b", 9000.0, 1.0, 0.1).unwrap());
+    let failed = store.fail_abandoned(1200.0, 60.0, 2).unwrap();
+    assert_eq!(failed.len(), 1);
+    assert_eq!(state(&store, job), (JobState::Failed, 2));
+}
+
+#[test]
 fn a_stale_job_without_attempts_left_is_failed_not_claimed() {
     let (mut store, _, ids) = planned(2);
     let first = store.claim_job("a", 1000.0, 60.0, 1).unwrap().unwrap();

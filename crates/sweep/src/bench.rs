@@ -117,6 +117,14 @@ fn check(a: &BenchArgs) -> Result<Vec<(&'static str, usize)>, UsageError> {
     let mut cases = Vec::new();
     for &name in &names {
         for &n in &a.n {
+            // A size the scene cannot take (a box under two diameters, more than 10^8
+            // spheres, more than the dense start holds) is refused here, before any case runs.
+            let mut s = scene(name, n)?;
+            s.collisions = a.warmup + a.rounds as f64 * a.measure;
+            s.discard = a.warmup;
+            s.validate().map_err(|e| {
+                UsageError(format!("invalid value '{n}' for --n (scene {name}): {e}"))
+            })?;
             cases.push((name, n));
         }
     }

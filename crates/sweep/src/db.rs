@@ -15,6 +15,7 @@ use anyhow::Result;
 use granular_store::{Store, StoreError};
 
 use crate::error::UsageError;
+use crate::scene::{parse_stored, scene_hash};
 
 /// Opens the store, creating it if missing or empty (`sweep plan`), for writing.
 pub fn open_or_create(path: &Path) -> Result<Store> {
@@ -87,9 +88,26 @@ fn refuse_read_only(store: &Store) -> Result<()> {
     Ok(())
 }
 
-/// Refuses a store with corrupt pages.
+/// Refuses a store with corrupt pages or values, or with a job whose scene is not the one
+/// its hash names (the hash is the job's identity: a scene edited in the file would run, and
+/// be reported, under the identity of another) or is not a valid scene.
 fn sound(store: Store) -> Result<Store> {
     store.check_integrity().map_err(classify)?;
+    for job in store.jobs(None)? {
+        let wrong = if scene_hash(&job.scene) != job.hash {
+            Some("is not the scene its hash names".to_string())
+        } else {
+            parse_stored(&job.scene).err()
+        };
+        if let Some(why) = wrong {
+            return Err(UsageError(first_line(&format!(
+                "{}: damaged sweep store: the scene of job {} {why} (file left untouched)",
+                store.path().display(),
+                job.id
+            )))
+            .into());
+        }
+    }
     Ok(store)
 }
 

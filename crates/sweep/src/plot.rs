@@ -74,16 +74,22 @@ fn symbol(name: &str) -> String {
 }
 
 fn check_output(path: &Path) -> Result<(), UsageError> {
-    match path.extension().and_then(|e| e.to_str()) {
-        Some("svg" | "png") => Ok(()),
-        _ => Err(UsageError::flag(
-            "output",
-            format!(
-                "{}: expected a file name ending in .svg or .png",
-                path.display()
-            ),
-        )),
+    let bad = |why: String| UsageError::flag("output", format!("{}: {why}", path.display()));
+    if !matches!(
+        path.extension().and_then(|e| e.to_str()),
+        Some("svg" | "png")
+    ) {
+        return Err(bad("expected a file name ending in .svg or .png".into()));
     }
+    if path.is_dir() {
+        return Err(bad("is a directory".into()));
+    }
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if !dir.is_dir() {
+            return Err(bad(format!("no directory {}", dir.display())));
+        }
+    }
+    Ok(())
 }
 
 type Root<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;

@@ -654,7 +654,7 @@ mod tests {
         let err = parse_filter("vdf_reference=cels").unwrap_err().to_string();
         assert_eq!(
             err,
-            "--where: vdf_reference=cels: unknown variant `cels`, expected `profile` or `cells`"
+            "--where: vdf_reference=cels: expected \"profile\" or \"cells\", got \"cels\""
         );
     }
 

@@ -57,10 +57,16 @@ pub fn fnv1a128(bytes: &[u8]) -> u128 {
     })
 }
 
-/// A short human label, e.g. `e=0.9 β0=0 μ=0.1 φ=0.01 N=500 seed=1`.
+/// A short human label, e.g. `e=0.9 β0=0 μ=0.1 φ=0.01 N=500 seed=1`, with `γ=…` after `φ`
+/// when the shear rate is not the default 1 (`γ=0`: no shear).
 pub fn label(scene: &Scene) -> String {
+    let shear = if scene.shear == 1.0 {
+        String::new()
+    } else {
+        format!(" γ={}", fmt_value(scene.shear))
+    };
     format!(
-        "e={} β0={} μ={} φ={} N={} seed={}",
+        "e={} β0={} μ={} φ={}{shear} N={} seed={}",
         fmt_value(scene.e),
         fmt_value(scene.beta0),
         fmt_value(scene.mu),

@@ -330,7 +330,7 @@ mod refused {
             ),
             (
                 &["query", "lambda", "--by", "mu", "--where", "vdf_reference=cels"],
-                "error: --where: vdf_reference=cels: unknown variant `cels`, expected `profile` or `cells`\n",
+                "error: --where: vdf_reference=cels: expected \"profile\" or \"cells\", got \"cels\"\n",
             ),
         ];
         for (args, want) in cases {

@@ -573,18 +573,27 @@ mod failure {
 
     #[test]
     fn a_failing_job_is_retried_then_failed_and_does_not_stop_the_others() {
+        // Job 2 has no shear: its dissipative gas cools until it freezes into a rigid drift
+        // (after ~300 collisions per particle), which the engine refuses to go on from.
         let dir = Dir::new("failing-job");
-        dir.write("g.json", &grid("fail", 100, 400, "0.1, 1, \"inf\"", 1));
+        dir.write(
+            "g.json",
+            r#"{"version": 1, "name": "fail",
+  "base": {"n": 100, "phi": 0.01, "e": 0.5, "beta0": 0, "mu": 1, "collisions": 1000,
+           "discard": 250},
+  "grid": {"shear": [1, 0, 0.5]}, "seed": 3, "observables": ["T", "lambda"]}"#,
+        );
         dir.ok(&["plan", "g.json"]);
-        let sql = "UPDATE jobs SET scene = json_set(scene, '$.n', 1) WHERE id = 2";
-        assert_eq!(dir.raw().execute(sql, []).unwrap(), 1);
         let run = dir.sweep(&["run", "--workers", "1", "--max-attempts", "2"]);
         assert_eq!(run.code, Some(1), "{run}");
-        let error = "stored scene is invalid: n: expected an integer in [2, 10^8], got 1";
+        let jobs = util::jobs(&dir.store());
+        let error = jobs[1].last_error.clone().unwrap_or_default();
+        assert!(error.starts_with("the gas has cooled to T = "), "{run}");
+        let error = error.as_str();
         util::assert_text(
             &format!(
-                "warning: job 2: failed (attempt 1 of 2), will be retried: {error}
-warning: job 2: failed for good after 2 attempts: {error}
+                "warning: job 2 e=0.5 β0=0 μ=1 φ=0.01 γ=0 N=100 seed=3: failed (attempt 1 of 2), will be retried: {error}
+warning: job 2 e=0.5 β0=0 μ=1 φ=0.01 γ=0 N=100 seed=3: failed for good after 2 attempts: {error}
 error: 1 job failed after 2 attempts; see `sweep status` (`sweep run --max-attempts 3` retries them)
 "
             ),
@@ -598,7 +607,9 @@ error: 1 job failed after 2 attempts; see `sweep status` (`sweep run --max-attem
         assert_eq!(jobs[1].last_error.as_deref(), Some(error));
         let status = dir.ok(&["status"]).stdout;
         assert!(
-            status.contains(&format!("failed: job 2 after 2 attempts: {error}\n")),
+            status.contains(&format!(
+                "failed: job 2 e=0.5 β0=0 μ=1 φ=0.01 γ=0 N=100 seed=3 after 2 attempts: {error}\n"
+            )),
             "{status}"
         );
         assert!(

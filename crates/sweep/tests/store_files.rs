@@ -249,3 +249,53 @@ fn store_names_that_sqlite_reserves_are_plain_files() {
         "file:weird.db opened as a URI"
     );
 }
+
+#[test]
+fn a_store_with_values_or_scenes_it_never_writes_is_refused_naming_the_row() {
+    // SQLite keeps whatever it is given, whatever a column's declared type; a store edited by
+    // hand (or by another program) may hold what this program never writes. Each such edit is
+    // refused by every command, in one line naming the table, column and row, before anything
+    // is read from it or written to it.
+    let cases: &[(&str, &str)] = &[
+        (
+            "UPDATE jobs SET wall_s = 'x' WHERE id = 1",
+            "damaged sweep store: jobs.wall_s of id 1 holds text 'x'",
+        ),
+        (
+            "UPDATE jobs SET attempts = 1.5 WHERE id = 2",
+            "damaged sweep store: jobs.attempts of id 2 holds real 1.5",
+        ),
+        (
+            "INSERT INTO scalars VALUES (1, 'T', 1.0, -1.0, 5, 10.0, 1.0)",
+            "damaged sweep store: scalars.stderr of job_id 1 holds real -1.0",
+        ),
+        (
+            "DROP INDEX jobs_state_id",
+            "damaged sweep store: index jobs_state_id is missing",
+        ),
+        (
+            "CREATE TRIGGER t AFTER UPDATE ON jobs BEGIN SELECT 1; END",
+            "damaged sweep store: trigger t on jobs is not ours",
+        ),
+        // The hash is the job's identity: an edited scene would run and be reported under
+        // the identity of another.
+        (
+            "UPDATE jobs SET scene = json_set(scene, '$.e', 0.5) WHERE id = 1",
+            "damaged sweep store: the scene of job 1 is not the scene its hash names",
+        ),
+    ];
+    for (i, (sql, what)) in cases.iter().enumerate() {
+        let dir = planned(&format!("store-files-tampered-{i}"));
+        dir.raw().execute_batch(sql).unwrap();
+        assert!(!dir.file("sweep.db-wal").exists());
+        let mut commands = EXISTING.to_vec();
+        commands.push(&["plan", "g.json"]);
+        assert_all_refused(&dir, &commands, what);
+    }
+    // A table of the user's own beside the store's is left alone.
+    let dir = planned("store-files-own-table");
+    dir.raw()
+        .execute_batch("CREATE TABLE notes (job INTEGER, text TEXT)")
+        .unwrap();
+    dir.ok(&["status"]);
+}
