@@ -113,6 +113,11 @@ fn bad_flags_exit_2_naming_the_flag_before_anything_runs() {
         (vec!["--warmup", "inf"], "--warmup"),
         (vec!["--rounds", "0"], "--rounds"),
         (vec!["--n", "1000,1"], "--n"),
+        // A size the scene cannot take (a box under two diameters at φ = 0.3).
+        (
+            vec!["--scene", "elastic,dense", "--n", "1000,2"],
+            "--n (scene dense)",
+        ),
         (vec!["--scene", "elastic,foo"], "--scene"),
     ] {
         let (code, out, err) = bench("bench-bad-flags", &args);

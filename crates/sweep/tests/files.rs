@@ -303,7 +303,16 @@ mod refused {
         dir.ok(&["plan", "g.json"]);
         dir.ok(&["run", "--workers", "1"]);
         let before = std::fs::read(dir.file("sweep.db")).unwrap();
-        let cases: [(&[&str], &str); 7] = [
+        std::fs::create_dir(dir.file("dir.svg")).unwrap();
+        let cases: [(&[&str], &str); 9] = [
+            (
+                &["plot", "lambda", "--by", "mu", "-o", "dir.svg"],
+                "error: --output: dir.svg: is a directory\n",
+            ),
+            (
+                &["plot", "lambda", "--by", "mu", "-o", "none/x.svg"],
+                "error: --output: none/x.svg: no directory none\n",
+            ),
             (
                 &["query", "lambda", "--by", "mu", "--where", "e=abc"],
                 "error: --where: e=abc: e takes a number\n",
