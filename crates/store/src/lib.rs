@@ -199,7 +199,6 @@ impl Store {
             conn.pragma_update(None, "foreign_keys", true)?;
             migrations::migrate(conn, migrations::MIGRATIONS, &path)?;
             migrations::check_tables(conn, &path)?;
-            migrations::check_objects(conn, &path)?;
             conn.set_prepared_statement_cache_capacity(64);
             Ok(())
         };

@@ -199,7 +199,8 @@ fn columns(conn: &Connection, table: &str) -> Result<Vec<(String, String)>> {
 }
 
 /// Refuses a store whose tables are not those of the current schema (after [`migrate`]): a
-/// table missing, or a column missing, added, renamed or retyped. Its queries would fail
+/// table missing, or a column missing, added, renamed or retyped; or whose indexes or
+/// triggers are not ([`objects_differ`]). Its queries would fail
 /// later with "no such table" or "no such column" and the SQL of the query, some commands
 /// after others had written to it. The columns expected are those the migrations make in an
 /// empty database.
@@ -235,7 +236,10 @@ pub(crate) fn check_tables(conn: &Connection, path: &Path) -> Result<()> {
             }));
         }
     }
-    Ok(())
+    match objects_differ(conn, &reference)? {
+        Some(reason) => Err(damaged(reason)),
+        None => Ok(()),
+    }
 }
 
 /// A schema object: type, name, table and SQL text.
@@ -252,23 +256,17 @@ fn other_objects(conn: &Connection) -> Result<Vec<Object>> {
     Ok(rows.collect::<rusqlite::Result<_>>()?)
 }
 
-/// Refuses a store whose own indexes are not those the migrations make (one dropped or
-/// redefined: claims and queries would still work, slowly, or not as planned), or that has
-/// a trigger (which could change what the store writes). A table, index or view of the
-/// user's own beside ours is left alone.
-pub(crate) fn check_objects(conn: &Connection, path: &Path) -> Result<()> {
-    let damaged = |reason: String| StoreError::Damaged {
-        path: path.to_path_buf(),
-        reason,
-    };
-    let mut reference = Connection::open_in_memory()?;
-    migrate(&mut reference, MIGRATIONS, Path::new(":memory:"))?;
+/// The reason to refuse a store whose own indexes are not those of `reference` (one dropped
+/// or redefined: claims and queries would still work, slowly, or not as planned), or that
+/// has a trigger (which could change what the store writes), if any. A table, index or view
+/// of the user's own beside ours is left alone.
+fn objects_differ(conn: &Connection, reference: &Connection) -> Result<Option<String>> {
     let found = other_objects(conn)?;
-    for ours in other_objects(&reference)? {
+    for ours in other_objects(reference)? {
         match found.iter().find(|o| o.0 == ours.0 && o.1 == ours.1) {
-            None => return Err(damaged(format!("{} {} is missing", ours.0, ours.1))),
+            None => return Ok(Some(format!("{} {} is missing", ours.0, ours.1))),
             Some(o) if *o != ours => {
-                return Err(damaged(format!(
+                return Ok(Some(format!(
                     "{} {} is not as its version makes it",
                     ours.0, ours.1
                 )))
@@ -276,10 +274,10 @@ pub(crate) fn check_objects(conn: &Connection, path: &Path) -> Result<()> {
             Some(_) => {}
         }
     }
-    if let Some(t) = found.iter().find(|o| o.0 == "trigger") {
-        return Err(damaged(format!("trigger {} on {} is not ours", t.1, t.2)));
-    }
-    Ok(())
+    Ok(found
+        .iter()
+        .find(|o| o.0 == "trigger")
+        .map(|t| format!("trigger {} on {} is not ours", t.1, t.2)))
 }
 
 /// Refuses a store with a value that its column cannot hold: text or a blob where a number
