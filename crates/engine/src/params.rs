@@ -138,6 +138,13 @@ pub const MAX_TOTAL_COLLISIONS: f64 = 1e15;
 /// Most shells of g(r) and of the velocity correlations (`gr_rmax / gr_dr`); the paper's
 /// figures use 100, and every sample keeps a count per shell and observable.
 pub const MAX_GR_SHELLS: f64 = 1e4;
+/// What `n`, `stat_cells` and `profile_bins` must be, as the errors of [`Scene::validate`] (and
+/// of a grid file's field of the wrong type) say.
+pub const N_EXPECTED: &str = "an integer in [2, 10^8]";
+/// See [`N_EXPECTED`].
+pub const STAT_CELLS_EXPECTED: &str = "an integer in [1, 64]";
+/// See [`N_EXPECTED`].
+pub const PROFILE_BINS_EXPECTED: &str = "an integer in [1, 1000]";
 /// Most spheres of a scene: ~20 GB of engine state at ~200 bytes a sphere (docs/performance.md),
 /// and far below the range of the engine's `u32` sphere ids and calendar nodes (`3n + 2`).
 pub const MAX_N: usize = 100_000_000;
@@ -178,7 +185,7 @@ impl Scene {
             }
         }
         if !(2..=MAX_N).contains(&self.n) {
-            return Err(bad("n", self.n as f64, "an integer in [2, 10^8]"));
+            return Err(bad("n", self.n as f64, N_EXPECTED));
         }
         if !(self.phi >= PHI_MIN && self.phi < PHI_MAX) {
             return Err(bad("phi", self.phi, "a number in [1e-6, 0.74)"));
@@ -227,7 +234,7 @@ impl Scene {
             return Err(bad(
                 "stat_cells",
                 self.stat_cells as f64,
-                "an integer in [1, 64]",
+                STAT_CELLS_EXPECTED,
             ));
         }
         // Cell-wise means of a handful of spheres subtract much of each sphere's own velocity
@@ -245,7 +252,7 @@ impl Scene {
             return Err(bad(
                 "profile_bins",
                 self.profile_bins as f64,
-                "an integer in [1, 1000]",
+                PROFILE_BINS_EXPECTED,
             ));
         }
         if !(self.gr_rmax.is_finite() && self.gr_rmax > 1.0) {

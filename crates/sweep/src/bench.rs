@@ -75,8 +75,9 @@ fn done(a: &Counters, b: &Counters) -> (f64, f64) {
     )
 }
 
-/// Checks every flag before anything runs, naming the flag and its value.
-fn check(a: &BenchArgs) -> Result<Vec<(&'static str, usize)>, UsageError> {
+/// Checks every flag before anything runs, naming the flag and its value; returns each case
+/// with the scene it runs, validated.
+fn check(a: &BenchArgs) -> Result<Vec<(&'static str, Scene)>, UsageError> {
     let names: Vec<&'static str> = if a.scene == "all" {
         SCENES.to_vec()
     } else {
@@ -120,12 +121,14 @@ fn check(a: &BenchArgs) -> Result<Vec<(&'static str, usize)>, UsageError> {
             // A size the scene cannot take (a box under two diameters, more than 10^8
             // spheres, more than the dense start holds) is refused here, before any case runs.
             let mut s = scene(name, n)?;
+            s.seed = a.seed;
             s.collisions = a.warmup + a.rounds as f64 * a.measure;
             s.discard = a.warmup;
+            s.observables = vec![granular_engine::Observable::T];
             s.validate().map_err(|e| {
                 UsageError(format!("invalid value '{n}' for --n (scene {name}): {e}"))
             })?;
-            cases.push((name, n));
+            cases.push((name, s));
         }
     }
     Ok(cases)
@@ -159,14 +162,9 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     };
     let steps = Steps::new((plan.len() * (1 + a.rounds)) as u64);
     let mut cases = Vec::new();
-    for (name, n) in plan {
+    for (name, s) in plan {
+        let n = s.n;
         steps.start(format!("{name} N = {n}: warm-up"));
-        let mut s = scene(name, n)?;
-        s.seed = a.seed;
-        s.collisions = a.warmup + a.rounds as f64 * a.measure;
-        s.discard = a.warmup;
-        s.observables = vec![granular_engine::Observable::T];
-        s.validate().map_err(UsageError::scene)?;
         let mut engine = Engine::new_with_frame(&s, frame).map_err(UsageError::scene)?;
         run_to(&mut engine, n, a.warmup)?;
         cases.push(Case {

@@ -18,7 +18,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use anyhow::{Context, Result};
-use granular_engine::{Scene, SceneError};
+use granular_engine::{params, Scene, SceneError};
 use granular_store::JobState;
 use serde_json::{Map, Value};
 
@@ -186,10 +186,10 @@ pub(crate) fn check_type(template: &Map<String, Value>, e: &Entry) -> Result<(),
         return Ok(());
     };
     let expected = match (e.field.as_str(), template.get(&e.field)) {
-        ("n", _) => "an integer in [2, 10^8]",
+        ("n", _) => params::N_EXPECTED,
         ("mu", _) => "a number ≥ 0 or \"inf\"",
-        ("stat_cells", _) => "an integer in [1, 64]",
-        ("profile_bins", _) => "an integer in [1, 1000]",
+        ("stat_cells", _) => params::STAT_CELLS_EXPECTED,
+        ("profile_bins", _) => params::PROFILE_BINS_EXPECTED,
         ("vdf_reference", _) => "\"profile\" or \"cells\"",
         (_, Some(Value::Number(n))) if n.is_u64() => "an integer",
         (_, Some(Value::Number(_))) => "a number",
