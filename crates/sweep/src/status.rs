@@ -37,10 +37,11 @@ pub fn run(args: &StatusArgs) -> Result<ExitCode> {
         .map_or(0.0, |d| d.as_secs_f64());
     // A running job without a heartbeat for longer than `sweep run` waits before taking it
     // over belongs to a process that is gone: what is left of it is what its checkpoint holds
-    // (none: it starts again), not the progress its worker last reported.
+    // (none: it starts again), not the progress its worker last reported. As for `sweep run`
+    // (`Store::claim_job`), a heartbeat as far in the future counts as gone too.
     let mut gone = Vec::new();
     for row in jobs.iter_mut().filter(|j| j.state == JobState::Running) {
-        if now - row.heartbeat.unwrap_or(now) > DEFAULT_STALE_AFTER {
+        if (now - row.heartbeat.unwrap_or(now)).abs() > DEFAULT_STALE_AFTER {
             let (kept, wall) = match store.checkpoint(row.id)? {
                 CheckpointStatus::Valid(c) => (c.collisions_per_particle, c.wall_s),
                 _ => (0.0, 0.0),
@@ -73,26 +74,32 @@ pub fn run(args: &StatusArgs) -> Result<ExitCode> {
     for row in jobs.iter().filter(|j| j.state == JobState::Running) {
         let total = parse_stored(&row.scene).map_or("?".into(), |s| format!("{:.0}", s.collisions));
         let silent = now - row.heartbeat.unwrap_or(now);
-        let heard = fmt_duration(silent);
+        // A heartbeat ahead of this clock was written by a machine whose clock is ahead.
+        let heard = if silent < 0.0 {
+            format!("{} in the future", fmt_duration(-silent))
+        } else {
+            format!("{} ago", fmt_duration(silent))
+        };
         let worker = row.worker.as_deref().unwrap_or("?");
         match gone.iter().find(|(id, _)| *id == row.id) {
             // Heartbeats come every second; a silence of several is a process stopped or
             // stalled (a store lock held by another program waits up to 10 s).
             None if silent > SILENT_AFTER => out.push_str(&format!(
                 "running: {}: {:.0}/{total} collisions per particle, worker {worker}, silent for \
-                 {heard} (stopped? `sweep run` takes a job over once silent for {:.0} s by \
+                 {} (stopped? `sweep run` takes a job over once silent for {:.0} s by \
                  default)\n",
                 job_name(row),
                 row.progress,
+                fmt_duration(silent),
                 DEFAULT_STALE_AFTER,
             )),
             None => out.push_str(&format!(
-                "running: {}: {:.0}/{total} collisions per particle, worker {worker}, heartbeat {heard} ago\n",
+                "running: {}: {:.0}/{total} collisions per particle, worker {worker}, heartbeat {heard}\n",
                 job_name(row),
                 row.progress,
             )),
             Some(&(_, reported)) => out.push_str(&format!(
-                "running: {}: worker {worker} gone (last heartbeat {heard} ago, at {reported:.0}/{total}); \
+                "running: {}: worker {worker} gone (last heartbeat {heard}, at {reported:.0}/{total}); \
                  `sweep run` takes it over {}\n",
                 job_name(row),
                 if row.progress > 0.0 {

@@ -588,6 +588,20 @@ left: 3 jobs, 6.00e4 collisions (no speed measured yet: run `sweep run`)
             run.stdout.contains("left: 1 job, 2.00e4 collisions"),
             "{run}"
         );
+        // A heartbeat 10 minutes ahead (another machine's clock) is one `sweep run` takes
+        // over (`Store::claim_job`), and is shown as such.
+        let run = status_after(-600.0);
+        for part in [
+            "worker w gone (last heartbeat ",
+            " s in the future, at 300/400); `sweep run` takes it over",
+        ] {
+            assert!(run.stdout.contains(part), "{part}\n{run}");
+        }
+        // (2 s ahead when written, less by the time `sweep status` reads it.)
+        let run = status_after(-2.0);
+        let running = "300/400 collisions per particle, worker w, heartbeat ";
+        assert!(run.stdout.contains(running), "{run}");
+        assert!(run.stdout.contains(" s in the future\n"), "{run}");
     }
 
     #[test]
