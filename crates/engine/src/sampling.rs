@@ -143,7 +143,7 @@ impl Engine {
         // copied), or the cell means.
         let referenced;
         let (zc, zo): (&[V3], &[V3]) = if lay.vdf_cell_reference {
-            referenced = self.cell_referenced(&pos);
+            referenced = self.cell_referenced(&pos, &c, &om);
             (&referenced.0, &referenced.1)
         } else {
             (&c, &om)
@@ -243,8 +243,14 @@ impl Engine {
         (idx(r[2]) * g + idx(r[1])) * g + idx(r[0])
     }
 
-    /// Velocities and spins about the means of each sphere's statistics cell (Eq. 17).
-    fn cell_referenced(&self, pos: &[V3]) -> (Vec<V3>, Vec<V3>) {
+    /// Velocities and spins about the means of each sphere's statistics cell (Eq. 17), of the
+    /// peculiar velocities `c` about the imposed profile and the spins `om` about their mean:
+    /// `C = v − ⟨v⟩_k − γ(y − ȳ_k) e_x`. Eq. 17 as printed, `v − ⟨v⟩_k`, keeps the imposed
+    /// shear across the cell in `C_x`, a uniform spread of variance `γ²w²/12` (7.3 at the
+    /// paper's cells of w = 9.35 d) that is a property of the cells, not of the gas; taking
+    /// the means of `c` removes it. The spins differ from `om` by a constant, so their cell
+    /// means are the same either way.
+    fn cell_referenced(&self, pos: &[V3], c: &[V3], om: &[V3]) -> (Vec<V3>, Vec<V3>) {
         let g = self.lay.stat_cells;
         let mut count = vec![0.0; g * g * g];
         let mut vs = vec![[0.0; 3]; g * g * g];
@@ -252,18 +258,18 @@ impl Engine {
         let cells: Vec<usize> = pos.iter().map(|r| self.stat_cell(*r)).collect();
         for (i, &k) in cells.iter().enumerate() {
             count[k] += 1.0;
-            vs[k] = add(vs[k], self.kin[i].v);
-            ws[k] = add(ws[k], self.spin[i]);
+            vs[k] = add(vs[k], c[i]);
+            ws[k] = add(ws[k], om[i]);
         }
         let zc = cells
             .iter()
             .enumerate()
-            .map(|(i, &k)| sub(self.kin[i].v, scale(1.0 / count[k], vs[k])))
+            .map(|(i, &k)| sub(c[i], scale(1.0 / count[k], vs[k])))
             .collect();
         let zo = cells
             .iter()
             .enumerate()
-            .map(|(i, &k)| sub(self.spin[i], scale(1.0 / count[k], ws[k])))
+            .map(|(i, &k)| sub(om[i], scale(1.0 / count[k], ws[k])))
             .collect();
         (zc, zo)
     }

@@ -146,6 +146,46 @@ fn equilibrium_structure_and_pressure_are_those_of_hard_spheres() {
     }
 }
 
+/// Hard spheres in equilibrium have Maxwell's velocities at any density, and a sheared gas
+/// stays near them while the shear has acted for less than ~1/γ: at φ = 0.3 the mean free time
+/// is ~0.1/γ, so 4 collisions per particle from the Maxwellian start take ~0.4/γ. By then the
+/// shear has moved κ by less than 0.1 (T rises to ~1.28; four seeds gave κ = 3.05–3.09 in C_x
+/// and C_y, 2.97–3.02 without shear). About the means of their cells (Eq. 17) the velocities
+/// stay as near Gaussian as about the imposed profile, however much that profile varies across
+/// a cell: here the cells are w = 6.0 d wide and T0 = (γd)² = 1, so the flow across a cell, a
+/// uniform spread of variance γ²w²/12 = 3.0 in v_x, would bring κ(C_x) to
+/// (3 + 6·3 + 1.8·3²)/(1 + 3)² = 2.33 if it were left in C_x (as in Eq. 17 as printed,
+/// `v − ⟨v⟩_k`).
+#[test]
+fn cell_means_leave_a_sheared_maxwellian_gas_gaussian() {
+    let mut s = scene(64_000, 0.3, 1.0, -1.0, 0.0, 1.0);
+    s.collisions = 4.0;
+    s.discard = 0.0;
+    s.stat_cells = 8;
+    let profile = with(s, "T,kurtosis.Cx,kurtosis.Cy");
+    let mut cells = profile.clone();
+    cells.vdf_reference = granular_engine::params::VdfReference::Cells;
+    let ((_, a), (_, b)) = (run(&profile), run(&cells));
+    let t = stat(&b, "T");
+    assert!(t.mean < 1.2, "T = {} ± {}", t.mean, t.stderr);
+    for name in ["kurtosis.Cx", "kurtosis.Cy"] {
+        let (ka, kb) = (stat(&a, name), stat(&b, name));
+        assert!(
+            (kb.mean - 3.0).abs() < 0.15,
+            "{name} = {} ± {} about the cell means",
+            kb.mean,
+            kb.stderr
+        );
+        // 125 spheres a cell: their means take ~1/125 of each velocity, and barely change κ.
+        assert!(
+            (ka.mean - kb.mean).abs() < 0.01,
+            "{name} = {} about the profile, {} about the cell means",
+            ka.mean,
+            kb.mean
+        );
+    }
+}
+
 /// The velocity correlations (Eq. 23) are of the velocities about the imposed profile and the
 /// spins about their mean, normalised by the deviations of the same velocities, whichever
 /// reference the velocity distributions take: with the cell means of Eq. 17 for the
@@ -162,7 +202,8 @@ fn correlations_do_not_depend_on_the_reference_of_the_distributions() {
     cells.vdf_reference = granular_engine::params::VdfReference::Cells;
     let (_, a) = run(&s);
     let (_, b) = run(&cells);
-    // The distributions do see the other reference: the shear across a cell is gone from it.
+    // The distributions do see the other reference: each cell's mean takes away a share of
+    // every sphere's own velocity, and the cells' mean flows.
     let (ka, kb) = (stat(&a, "kurtosis.Cx").mean, stat(&b, "kurtosis.Cx").mean);
     assert!((ka - kb).abs() > 1e-3, "kurtosis {ka} and {kb}");
     for name in ["corr.CxCx", "corr.CxCy", "corr.OmzOmz"] {
