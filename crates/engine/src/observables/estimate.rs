@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::layout::{Layout, CELL_BINS, CELL_XMAX, VDF_BINS};
-use super::vdf::{bin_centre, bin_width, folded, kurtosis, tail_fit, tail_mask};
+use super::vdf::{bin_centre, bin_width, folded, gaussian_bin_mean, kurtosis, tail_fit, tail_mask};
 use super::{Comp, Observable};
 use crate::params::Scene;
 use crate::stats::{Blocks, Estimate};
@@ -170,10 +170,11 @@ pub fn curves(lay: &Layout, blocks: &Blocks, scene: &Scene, evolution: &[[f64; 5
                 }
             });
             vdf_c.column(c.name(), &p);
+            // Eq. 18: the histogram's mean density over each bin against the Gaussian's mean
+            // over the same bin.
             let d = blocks.estimate_many(low.len(), |m, o| {
                 for (k, &b) in low.iter().enumerate() {
-                    let x = bin_centre(b);
-                    let gauss = (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt();
+                    let gauss = gaussian_bin_mean(bin_centre(b), w);
                     o[k] = m[h + b] / w / gauss - 1.0;
                 }
             });

@@ -24,6 +24,15 @@ pub fn bin_centre(b: usize) -> f64 {
     -VDF_XMAX + (b as f64 + 0.5) * bin_width()
 }
 
+/// The unit Gaussian `φ(x) = e^{−x²/2}/√(2π)` averaged over the bin of width `w` centred on
+/// `x` (Simpson's rule: within w⁴(x⁴ − 6x² + 3)/2880 of the exact mean relative to φ, 6·10⁻⁶
+/// at |x| = 4 with w = 0.1, far below the statistical errors), the reference of Eq. 18 for a histogram's mean density over the bin. Against
+/// `φ(x)` itself a Gaussian histogram would read D = (x² − 1) w²/24.
+pub fn gaussian_bin_mean(x: f64, w: f64) -> f64 {
+    let phi = |x: f64| (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    (phi(x - 0.5 * w) + 4.0 * phi(x) + phi(x + 0.5 * w)) / 6.0
+}
+
 /// The folded distribution `P(|x|)` (density, both tails averaged) at the centres
 /// `x_k = (k + ½) w` of the non-negative bins, from fractions per bin.
 pub fn folded(frac: &[f64]) -> Vec<f64> {
@@ -82,6 +91,34 @@ mod tests {
         assert!((kurtosis(&[1.0, 5.0, 13.0, 73.0]) - 3.0).abs() < 1e-12);
         // Uniform on [−1, 1]: κ = 9/5.
         assert!((kurtosis(&[0.0, 1.0 / 3.0, 0.0, 0.2]) - 1.8).abs() < 1e-12);
+    }
+
+    /// The deviation of Eq. 18 of an exact Gaussian histogram is zero: its bins' mean
+    /// densities, integrated here by a fine midpoint rule, against the Gaussian's bin means.
+    #[test]
+    fn a_gaussian_histogram_deviates_by_nothing() {
+        let w = bin_width();
+        let phi = |x: f64| (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt();
+        let fine = 2000;
+        for b in 0..VDF_BINS {
+            let x = bin_centre(b);
+            if x.abs() > 4.0 {
+                continue;
+            }
+            let mean = (0..fine)
+                .map(|k| phi(x - 0.5 * w + (k as f64 + 0.5) * w / fine as f64))
+                .sum::<f64>()
+                / fine as f64;
+            let d = mean / gaussian_bin_mean(x, w) - 1.0;
+            assert!(d.abs() < 1e-5, "D({x}) = {d}");
+            // At the bin's centre instead, the known (x² − 1) w²/24.
+            let centre = mean / phi(x) - 1.0;
+            let expected = (x * x - 1.0) * w * w / 24.0;
+            assert!(
+                (centre - expected).abs() < 2e-5,
+                "{centre} vs {expected} at {x}"
+            );
+        }
     }
 
     /// Exact bin probabilities of a stretched exponential are fitted back to their α, δ.
