@@ -44,6 +44,9 @@ pub struct CollisionRule {
     rough: bool,
     /// Whether `μ = ∞`: no sliding branch.
     always_sticking: bool,
+    /// Whether `μ = 0` with `β0 > −1`: Eq. 12 gives `β = −1 < β0`, the sliding branch, for
+    /// every contact (one with `g_t = 0` exactly aside, of measure zero).
+    always_sliding: bool,
 }
 
 /// What a collision did, for the counters and the observables.
@@ -79,6 +82,7 @@ impl CollisionRule {
             spin_factor: 2.0 * inv_i,
             rough: beta0 > -1.0 && mu > 0.0,
             always_sticking: mu.is_infinite(),
+            always_sliding: beta0 > -1.0 && mu == 0.0,
         }
     }
 
@@ -88,6 +92,7 @@ impl CollisionRule {
         r.e = 1.0;
         r.beta0 = -1.0;
         r.rough = false;
+        r.always_sliding = false;
         r
     }
 
@@ -101,7 +106,7 @@ impl CollisionRule {
     #[inline]
     pub fn beta(&self, gn: f64, gt: f64) -> (f64, bool) {
         if !self.rough {
-            return (-1.0, false);
+            return (-1.0, self.always_sliding);
         }
         if self.always_sticking || gt == 0.0 {
             return (self.beta0, false);
@@ -142,7 +147,7 @@ impl CollisionRule {
         let gn = scale(gn_s, k);
         let mut j = scale(-0.5 * (1.0 + self.e), gn);
         let mut beta = -1.0;
-        let mut sliding = false;
+        let mut sliding = self.always_sliding;
         let mut loss = 0.25 * (1.0 - self.e * self.e) * gn_s * gn_s;
         if self.rough {
             let gt = sub(g, gn);
@@ -305,6 +310,21 @@ mod tests {
         // Grazing: β → −1.
         let (b, sliding) = rule.beta(1e-12, gt);
         assert!(sliding && (b + 1.0).abs() < 1e-9);
+    }
+
+    /// Without friction Eq. 12 gives β = min(β0, −1) = −1: below β0 > −1, the sliding branch,
+    /// as in the limit μ → 0⁺; with β0 = −1 (smooth) β = β0, no sliding.
+    #[test]
+    fn no_friction_slides_unless_smooth() {
+        let rule = CollisionRule::new(0.9, 0.5, 0.0, I);
+        assert_eq!(rule.beta(1.0, 1.0), (-1.0, true));
+        let small = CollisionRule::new(0.9, 0.5, 1e-12, I);
+        assert!(small.beta(1.0, 1.0).1);
+        let o = rule.impulse([1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0; 3], [0.0; 3]);
+        assert!(o.sliding && o.beta == -1.0);
+        let smooth = CollisionRule::new(0.9, -1.0, 0.0, I);
+        assert_eq!(smooth.beta(1.0, 1.0), (-1.0, false));
+        assert!(!rule.elastic_smooth().beta(1.0, 1.0).1);
     }
 
     #[test]
