@@ -6,7 +6,7 @@
 //! correlations, which visits pairs closer than `gr_rmax` through a grid of that cell size.
 
 use crate::cells::{Cells, NONE};
-use crate::observables::layout::{CELL_BINS, CELL_XMAX, PAIR_EVERY, VDF_BINS, VDF_XMAX};
+use crate::observables::layout::{CellGrid, CELL_BINS, PAIR_EVERY, VDF_BINS, VDF_XMAX};
 use crate::observables::Comp;
 use crate::particles::Kin;
 use crate::sim::Engine;
@@ -299,17 +299,14 @@ impl Engine {
             w1[k] = add(w1[k], w);
             w2[k] += norm2(w);
         }
-        let nf = self.scene.n as f64;
-        let mean_count = nf / nc as f64;
-        let bw = CELL_XMAX / CELL_BINS as f64;
+        let grid = CellGrid::new(self.scene.n, g);
         let mut bin = |q: usize, x: f64| {
-            let b = (x / bw).floor();
-            if b >= 0.0 && b < CELL_BINS as f64 {
-                out[q * CELL_BINS + b as usize] += 1.0 / nc as f64;
+            if let Some(b) = grid.bin(x) {
+                out[q * CELL_BINS + b] += 1.0 / nc as f64;
             }
         };
         for k in 0..nc {
-            bin(0, cnt[k] / mean_count);
+            bin(0, cnt[k] / grid.mean_count);
             if cnt[k] >= 2.0 {
                 let dof = cnt[k] - 1.0;
                 let tk = (v2[k] - norm2(v1[k]) / cnt[k]) / (3.0 * dof);

@@ -88,6 +88,42 @@ fn equilibrium_cell_temperatures_average_to_the_global_ones() {
     }
 }
 
+/// In a dilute gas at equilibrium the positions are nearly independent and uniform, so a
+/// cell's count is binomial, B(N, 1/stat_cells³) (hard-sphere exclusion narrows it by the
+/// compressibility factor (1 − φ)⁴/(1 + 2φ)², 0.996 at φ = 0.001). Each count has its own bin
+/// of the histogram of φ_k/φ (Fig. 2), which must hold the binomial's probability.
+#[test]
+fn cell_counts_of_a_dilute_gas_are_binomial() {
+    let mut s = scene(1000, 0.001, 1.0, -1.0, 0.0, 0.0);
+    s.collisions = 300.0;
+    s.discard = 20.0;
+    s.stat_cells = 4;
+    let s = with(s, "T,cells");
+    let (_, r) = run(&s);
+    let c = curve(&r, "cells");
+    let (n, p) = (1000.0, 1.0 / 64.0);
+    let mean = n * p;
+    let w = c.x[1] - c.x[0];
+    assert!(
+        (w * mean - 1.0).abs() < 1e-12,
+        "a bin is {w}, not one count"
+    );
+    let mut pmf = (1.0 - p).powf(n);
+    let mut checked = 0.0;
+    for (b, x) in c.x.iter().enumerate() {
+        let count = b as f64;
+        assert!((x * mean - count).abs() < 1e-9, "bin {b} at {x}");
+        let (y, e) = (c.y["phi"][b] * w, c.err["phi"][b] * w);
+        assert!(
+            (y - pmf).abs() < 4.0 * e + 0.003,
+            "P(n = {count}) = {y} ± {e}, binomial {pmf}"
+        );
+        checked += pmf;
+        pmf *= (n - count) / (count + 1.0) * p / (1.0 - p);
+    }
+    assert!(checked > 0.999, "bins cover {checked} of the binomial");
+}
+
 /// Elastic smooth spheres at φ = 0.1: g(r) → 1 beyond contact, g(1⁺) near Carnahan–Starling,
 /// no velocity correlation, and the pressure of the Carnahan–Starling equation of state
 /// P/(nT) = (1 + φ + φ² − φ³)/(1 − φ)³.

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::layout::{Layout, CELL_BINS, CELL_XMAX, VDF_BINS};
+use super::layout::{CellGrid, Layout, CELL_BINS, VDF_BINS};
 use super::vdf::{bin_centre, bin_width, folded, gaussian_bin_mean, kurtosis, tail_fit, tail_mask};
 use super::{Comp, Observable};
 use crate::params::Scene;
@@ -195,8 +195,9 @@ pub fn curves(lay: &Layout, blocks: &Blocks, scene: &Scene, evolution: &[[f64; 5
         out.insert("tail".into(), tail);
     }
     if let Some(cells) = lay.cells {
-        let cw = CELL_XMAX / CELL_BINS as f64;
-        let x = (0..CELL_BINS).map(|b| (b as f64 + 0.5) * cw).collect();
+        let grid = CellGrid::new(scene.n, lay.stat_cells);
+        let cw = grid.width();
+        let x = (0..CELL_BINS).map(|b| grid.centre(b)).collect();
         let mut c = Curve::new("value/mean", x);
         for (q, name) in ["phi", "T", "theta"].iter().enumerate() {
             let off = cells + q * CELL_BINS;

@@ -14,10 +14,52 @@ pub const COMPONENTS: usize = 6;
 pub const VDF_XMAX: f64 = 10.0;
 /// Bins of a velocity histogram (width 0.1 σ).
 pub const VDF_BINS: usize = 200;
-/// Cell-statistics histograms span `[0, CELL_XMAX)` times the mean.
+/// Cell-statistics histograms span at least `[0, CELL_XMAX)` times the mean.
 pub const CELL_XMAX: f64 = 4.0;
 /// Bins of a cell-statistics histogram.
 pub const CELL_BINS: usize = 80;
+
+/// The bins of the cell histograms of Fig. 2, in units of the mean: each holds `per_bin` whole
+/// sphere counts, the fewest that make it at least `CELL_XMAX / CELL_BINS` wide, with edges at
+/// `(b · per_bin − ½)/⟨n_k⟩`, so that count `n` falls in bin `⌊n / per_bin⌋` and every bin of
+/// `φ_k/φ` holds as many possible counts as the next. (Bins of a fixed 0.05 against counts
+/// 1/15.6 apart, the paper's 15.6 spheres per cell, left one bin in five empty and the others
+/// 1.28 times too high.) `T_k/T` and `θ_k/θ` take the same bins.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellGrid {
+    /// Sphere counts per bin.
+    pub per_bin: f64,
+    /// Mean count of a cell, `N / stat_cells³`.
+    pub mean_count: f64,
+}
+
+impl CellGrid {
+    /// The grid for `n` spheres in `stat_cells³` cells.
+    pub fn new(n: usize, stat_cells: usize) -> Self {
+        let mean_count = n as f64 / (stat_cells as f64).powi(3);
+        let per_bin = (CELL_XMAX / CELL_BINS as f64 * mean_count).ceil().max(1.0);
+        CellGrid {
+            per_bin,
+            mean_count,
+        }
+    }
+
+    /// Width of a bin, in units of the mean.
+    pub fn width(&self) -> f64 {
+        self.per_bin / self.mean_count
+    }
+
+    /// The bin of a value (in units of the mean), if within the histogram.
+    pub fn bin(&self, x: f64) -> Option<usize> {
+        let b = ((x * self.mean_count + 0.5) / self.per_bin).floor();
+        (b >= 0.0 && b < CELL_BINS as f64).then_some(b as usize)
+    }
+
+    /// Centre of bin `b`, in units of the mean.
+    pub fn centre(&self, b: usize) -> f64 {
+        (b as f64 * self.per_bin + 0.5 * (self.per_bin - 1.0)) / self.mean_count
+    }
+}
 /// The pair loop of g(r) and the correlations runs at one sample in this many: structure
 /// varies slowly, and the loop costs more than the rest of a sample.
 pub const PAIR_EVERY: u64 = 8;
