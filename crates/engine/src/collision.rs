@@ -45,7 +45,7 @@ pub struct CollisionRule {
     /// Whether `μ = ∞`: no sliding branch.
     always_sticking: bool,
     /// Whether `μ = 0` with `β0 > −1`: Eq. 12 gives `β = −1 < β0`, the sliding branch, for
-    /// every contact (one with `g_t = 0` exactly aside, of measure zero).
+    /// every contact.
     always_sliding: bool,
 }
 

@@ -19,7 +19,10 @@ use crate::vec3::V3;
 
 /// Version of the snapshot layout; a checkpoint of another version is not restored. Version
 /// 4: the co-moving epoch counts the columns coming within reach ([`Boundary`]'s `reach`).
-pub const FORMAT_VERSION: u32 = 4;
+/// Version 5: the same layout, but the sums of the velocity distributions about the cell means
+/// (Eq. 17) are of the velocities about the imposed profile, and the cell histograms of Fig. 2
+/// have whole-count bins: a version-4 checkpoint's sums would mix the two meanings.
+pub const FORMAT_VERSION: u32 = 5;
 
 /// The state of an engine at a synchronisation point.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -143,7 +143,9 @@ impl Blocks {
     /// batches) the root-mean-square error over the true one was 0.93 (τ = 100 samples) and
     /// 0.85 (τ = 200) without this factor, 1.03 and 0.96 with it, and 0.99 and 1.02 for nearly
     /// uncorrelated series (τ = 0.5); over 2500 samples, 0.77 and 0.67 without it, 0.92 and
-    /// 0.87 with it (tested below).
+    /// 0.87 with it (300 series each; the paper-size window at τ = 0.5 and 200 is tested below).
+    /// Taking `ρ₁ ≥ 0` errs on the safe side: for uncorrelated batches it raises the error by
+    /// ~4% at 64 batches and ~8% at 8, where `ρ₁` scatters by ~1/√B.
     pub fn estimate_many(&self, k: usize, f: impl Fn(&[f64], &mut [f64])) -> Vec<Estimate> {
         self.blocked(k, f, true)
     }
@@ -364,7 +366,7 @@ mod tests {
     /// 256), the root-mean-square reported error of the mean against the exact one,
     /// `Var = (1/n)[1 + 2 Σ_k (1 − k/n) ρ^k]` (unit variance, `ρ = e^{−1/τ}`): honest for a
     /// correlation of τ = 200 samples, near a batch length, as for nearly uncorrelated samples.
-    /// Without the lag-1 factor of [`Blocks::estimate_many`] the slow case read 0.85.
+    /// Without the lag-1 factor of [`Blocks::estimate_many`] the slow case read 0.88.
     #[test]
     fn errors_of_slowly_correlated_series_are_honest() {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(21);

@@ -89,9 +89,9 @@ fn equilibrium_cell_temperatures_average_to_the_global_ones() {
 }
 
 /// In a dilute gas at equilibrium the positions are nearly independent and uniform, so a
-/// cell's count is binomial, B(N, 1/stat_cells³) (hard-sphere exclusion narrows it by the
-/// compressibility factor (1 − φ)⁴/(1 + 2φ)², 0.996 at φ = 0.001). Each count has its own bin
-/// of the histogram of φ_k/φ (Fig. 2), which must hold the binomial's probability.
+/// cell's count is binomial, B(N, 1/stat_cells³) (hard-sphere exclusion narrows its variance
+/// by the compressibility factor (1 − φ)⁴/(1 + 2φ)², 0.992 at φ = 0.001). Each count has its
+/// own bin of the histogram of φ_k/φ (Fig. 2), which must hold the binomial's probability.
 #[test]
 fn cell_counts_of_a_dilute_gas_are_binomial() {
     let mut s = scene(1000, 0.001, 1.0, -1.0, 0.0, 0.0);
@@ -185,7 +185,7 @@ fn equilibrium_structure_and_pressure_are_those_of_hard_spheres() {
 /// Hard spheres in equilibrium have Maxwell's velocities at any density, and a sheared gas
 /// stays near them while the shear has acted for less than ~1/γ: at φ = 0.3 the mean free time
 /// is ~0.1/γ, so 4 collisions per particle from the Maxwellian start take ~0.4/γ. By then the
-/// shear has moved κ by less than 0.1 (T rises to ~1.28; four seeds gave κ = 3.05–3.09 in C_x
+/// shear has moved κ by less than 0.1 (T rises to ~1.28, ~1.14 on average over the run; four seeds gave κ = 3.05–3.09 in C_x
 /// and C_y, 2.97–3.02 without shear). About the means of their cells (Eq. 17) the velocities
 /// stay as near Gaussian as about the imposed profile, however much that profile varies across
 /// a cell: here the cells are w = 6.0 d wide and T0 = (γd)² = 1, so the flow across a cell, a

@@ -597,8 +597,9 @@ left: 3 jobs, 6.00e4 collisions (no speed measured yet: run `sweep run`)
         ] {
             assert!(run.stdout.contains(part), "{part}\n{run}");
         }
-        // (2 s ahead when written, less by the time `sweep status` reads it.)
-        let run = status_after(-2.0);
+        // (30 s ahead when written, a little less by the time `sweep status` reads it: still
+        // whole seconds, and within the 60 s after which it would count as gone.)
+        let run = status_after(-30.0);
         let running = "300/400 collisions per particle, worker w, heartbeat ";
         assert!(run.stdout.contains(running), "{run}");
         assert!(run.stdout.contains(" s in the future\n"), "{run}");

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::layout::{CellGrid, Layout, CELL_BINS, VDF_BINS};
-use super::vdf::{bin_centre, bin_width, folded, gaussian_bin_mean, kurtosis, tail_fit, tail_mask};
+use super::vdf::{bin_centre, bin_width, deviation, folded, kurtosis, tail_fit, tail_mask};
 use super::{Comp, Observable};
 use crate::params::Scene;
 use crate::stats::{Blocks, Estimate};
@@ -174,8 +174,7 @@ pub fn curves(lay: &Layout, blocks: &Blocks, scene: &Scene, evolution: &[[f64; 5
             // over the same bin.
             let d = blocks.estimate_many(low.len(), |m, o| {
                 for (k, &b) in low.iter().enumerate() {
-                    let gauss = gaussian_bin_mean(bin_centre(b), w);
-                    o[k] = m[h + b] / w / gauss - 1.0;
+                    o[k] = deviation(m[h + b], bin_centre(b), w);
                 }
             });
             dev.column(c.name(), &d);

@@ -24,7 +24,9 @@ pub const CELL_BINS: usize = 80;
 /// `(b · per_bin − ½)/⟨n_k⟩`, so that count `n` falls in bin `⌊n / per_bin⌋` and every bin of
 /// `φ_k/φ` holds as many possible counts as the next. (Bins of a fixed 0.05 against counts
 /// 1/15.6 apart, the paper's 15.6 spheres per cell, left one bin in five empty and the others
-/// 1.28 times too high.) `T_k/T` and `θ_k/θ` take the same bins.
+/// 1.28 times too high.) `T_k/T` and `θ_k/θ` take the same bins; as they are never negative,
+/// their first bin is filled over `[0, (k − ½)/⟨n_k⟩)` only, and reads low by that share of
+/// its width where their density is ~0 anyway.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CellGrid {
     /// Sphere counts per bin.
@@ -215,5 +217,35 @@ impl Layout {
     /// Whether the pair loop of g(r) and the correlations runs.
     pub fn needs_pairs(&self) -> bool {
         self.gr.is_some()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every whole count `n` falls in bin `⌊n/k⌋`, each bin holds `k` counts, the centre is
+    /// their mean, and the bins reach 4 times the mean: at the paper's 15.6 spheres per cell
+    /// (k = 1), at 125 (k = 7) and at 1953 (k = 98, N = 10^6 in 8³ cells).
+    #[test]
+    fn cell_bins_hold_whole_counts() {
+        for (n, cells) in [(8000, 8), (8000, 4), (1_000_000, 8)] {
+            let g = CellGrid::new(n, cells);
+            let k = g.per_bin as usize;
+            assert!(g.width() >= CELL_XMAX / CELL_BINS as f64);
+            assert!(CELL_BINS as f64 * g.width() >= CELL_XMAX);
+            for count in 0..(CELL_BINS * k) {
+                let b = g.bin(count as f64 / g.mean_count);
+                assert_eq!(b, Some(count / k), "count {count} of mean {}", g.mean_count);
+            }
+            assert_eq!(g.bin((CELL_BINS * k) as f64 / g.mean_count), None);
+            for b in [0, 1, 37] {
+                let mean = (b * k..(b + 1) * k).sum::<usize>() as f64 / k as f64;
+                assert!((g.centre(b) * g.mean_count - mean).abs() < 1e-9);
+            }
+        }
+        assert_eq!(CellGrid::new(8000, 8).per_bin, 1.0);
+        assert_eq!(CellGrid::new(8000, 4).per_bin, 7.0);
+        assert_eq!(CellGrid::new(1_000_000, 8).per_bin, 98.0);
     }
 }

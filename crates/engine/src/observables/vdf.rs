@@ -33,6 +33,13 @@ pub fn gaussian_bin_mean(x: f64, w: f64) -> f64 {
     (phi(x - 0.5 * w) + 4.0 * phi(x) + phi(x + 0.5 * w)) / 6.0
 }
 
+/// The deviation `D = P/φ − 1` of Eq. 18 of a histogram bin holding the fraction `frac` of the
+/// samples, centred on `x`, of width `w`: its mean density against the Gaussian's mean over
+/// the bin.
+pub fn deviation(frac: f64, x: f64, w: f64) -> f64 {
+    frac / w / gaussian_bin_mean(x, w) - 1.0
+}
+
 /// The folded distribution `P(|x|)` (density, both tails averaged) at the centres
 /// `x_k = (k + ½) w` of the non-negative bins, from fractions per bin.
 pub fn folded(frac: &[f64]) -> Vec<f64> {
@@ -109,7 +116,7 @@ mod tests {
                 .map(|k| phi(x - 0.5 * w + (k as f64 + 0.5) * w / fine as f64))
                 .sum::<f64>()
                 / fine as f64;
-            let d = mean / gaussian_bin_mean(x, w) - 1.0;
+            let d = deviation(mean * w, x, w);
             assert!(d.abs() < 1e-5, "D({x}) = {d}");
             // At the bin's centre instead, the known (x² − 1) w²/24.
             let centre = mean / phi(x) - 1.0;
