@@ -44,9 +44,6 @@ pub struct CollisionRule {
     rough: bool,
     /// Whether `μ = ∞`: no sliding branch.
     always_sticking: bool,
-    /// Whether `μ = 0` with `β0 > −1`: Eq. 12 gives `β = −1 < β0`, the sliding branch, for
-    /// every contact.
-    always_sliding: bool,
 }
 
 /// What a collision did, for the counters and the observables.
@@ -82,7 +79,6 @@ impl CollisionRule {
             spin_factor: 2.0 * inv_i,
             rough: beta0 > -1.0 && mu > 0.0,
             always_sticking: mu.is_infinite(),
-            always_sliding: beta0 > -1.0 && mu == 0.0,
         }
     }
 
@@ -92,7 +88,6 @@ impl CollisionRule {
         r.e = 1.0;
         r.beta0 = -1.0;
         r.rough = false;
-        r.always_sliding = false;
         r
     }
 
@@ -101,12 +96,18 @@ impl CollisionRule {
         self.rough
     }
 
+    /// Whether a rule that cannot change spins still slides: `μ = 0` with `β0 > −1`, where
+    /// Eq. 12 gives `β = −1 < β0`, the sliding branch, for every contact.
+    fn slides_without_friction(&self) -> bool {
+        !self.rough && self.beta0 > -1.0
+    }
+
     /// Tangential restitution `β` of Eq. 12 for a contact with normal and tangential relative
     /// speeds `gn = |g_n|`, `gt = |g_t|`; the flag is true on the sliding branch.
     #[inline]
     pub fn beta(&self, gn: f64, gt: f64) -> (f64, bool) {
         if !self.rough {
-            return (-1.0, self.always_sliding);
+            return (-1.0, self.slides_without_friction());
         }
         if self.always_sticking || gt == 0.0 {
             return (self.beta0, false);
@@ -147,7 +148,7 @@ impl CollisionRule {
         let gn = scale(gn_s, k);
         let mut j = scale(-0.5 * (1.0 + self.e), gn);
         let mut beta = -1.0;
-        let mut sliding = self.always_sliding;
+        let mut sliding = self.slides_without_friction();
         let mut loss = 0.25 * (1.0 - self.e * self.e) * gn_s * gn_s;
         if self.rough {
             let gt = sub(g, gn);

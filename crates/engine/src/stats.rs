@@ -280,9 +280,10 @@ impl Blocks {
 
     /// Drift statistic of `f`: the difference of the estimates over the second and first
     /// halves of the batches over its standard error, each half's error from its own blocking
-    /// plateau ([`Blocks::estimate_many`], without its lag-1 factor), as a whole run's is: errors from the finest batches
-    /// alone would inflate the z of a quantity that decorrelates over several of them (θ at
-    /// small μ in a short run), and flag a steady run. `None` with fewer than 8 batches.
+    /// plateau ([`Blocks::estimate_many`], without its lag-1 factor), as a whole run's is:
+    /// errors from the finest batches alone would inflate the z of a quantity that decorrelates
+    /// over several of them (θ at small μ in a short run), and flag a steady run. `None` with
+    /// fewer than 8 batches.
     pub fn drift(&self, f: impl Fn(&[f64]) -> f64 + Copy) -> Option<f64> {
         let b = self.len();
         if b < 8 {

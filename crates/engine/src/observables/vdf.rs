@@ -24,12 +24,17 @@ pub fn bin_centre(b: usize) -> f64 {
     -VDF_XMAX + (b as f64 + 0.5) * bin_width()
 }
 
-/// The unit Gaussian `φ(x) = e^{−x²/2}/√(2π)` averaged over the bin of width `w` centred on
-/// `x` (Simpson's rule: within w⁴(x⁴ − 6x² + 3)/2880 of the exact mean relative to φ, 6·10⁻⁶
-/// at |x| = 4 with w = 0.1, far below the statistical errors), the reference of Eq. 18 for a histogram's mean density over the bin. Against
-/// `φ(x)` itself a Gaussian histogram would read D = (x² − 1) w²/24.
+/// The unit Gaussian `φ(x) = e^{−x²/2}/√(2π)` of Eq. 18.
+pub fn unit_gaussian(x: f64) -> f64 {
+    (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt()
+}
+
+/// The unit Gaussian averaged over the bin of width `w` centred on `x` (Simpson's rule: within
+/// w⁴(x⁴ − 6x² + 3)/2880 of the exact mean relative to φ, 6·10⁻⁶ at |x| = 4 with w = 0.1, far
+/// below the statistical errors), the reference of Eq. 18 for a histogram's mean density over
+/// the bin. Against `φ(x)` itself a Gaussian histogram would read D = (x² − 1) w²/24.
 pub fn gaussian_bin_mean(x: f64, w: f64) -> f64 {
-    let phi = |x: f64| (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt();
+    let phi = unit_gaussian;
     (phi(x - 0.5 * w) + 4.0 * phi(x) + phi(x + 0.5 * w)) / 6.0
 }
 
@@ -105,7 +110,7 @@ mod tests {
     #[test]
     fn a_gaussian_histogram_deviates_by_nothing() {
         let w = bin_width();
-        let phi = |x: f64| (-0.5 * x * x).exp() / (2.0 * std::f64::consts::PI).sqrt();
+        let phi = unit_gaussian;
         let fine = 2000;
         for b in 0..VDF_BINS {
             let x = bin_centre(b);
