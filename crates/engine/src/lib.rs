@@ -42,7 +42,7 @@ pub mod vec3;
 pub use error::{EngineError, SceneError};
 pub use observables::{Observable, ObservableSet};
 pub use params::Scene;
-pub use report::Report;
+pub use report::{Report, RESULTS_VERSION};
 pub use sim::{CellFrame, Engine, Status};
 pub use snapshot::{Snapshot, FORMAT_VERSION};
 pub use stats::Estimate;

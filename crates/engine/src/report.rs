@@ -8,6 +8,19 @@ use crate::sim::Engine;
 use crate::stats::Estimate;
 use crate::vec3::{norm2, sub};
 
+/// Version of the estimators behind a [`Report`]: what its statistics mean and how their
+/// error bars are made. Results kept by a caller (the store's jobs) carry it, so that those
+/// made by older estimators can be told apart and measured again; the trajectory of a scene
+/// and seed does not depend on it. Raise it whenever a statistic or its error bar changes
+/// for the same trajectory, and say here what changed.
+///
+/// Version 1: the estimators of the first stores that recorded a version: Eq. 17's cell
+/// reference about the cell means of the velocities about the imposed profile, Eq. 18's
+/// deviation against the Gaussian's mean over each bin, Fig. 2's whole-count cell bins, and
+/// blocking errors with the lag-1 factor ([`crate::stats::Blocks`]). Results stored without a
+/// version predate it and may differ in those.
+pub const RESULTS_VERSION: u32 = 1;
+
 /// Largest |z| of the half-run drift test that still counts as steady.
 pub const DRIFT_Z_MAX: f64 = 4.0;
 

@@ -9,7 +9,7 @@ use rusqlite::{Connection, OptionalExtension, Row, TransactionBehavior};
 use serde::Serialize;
 
 use crate::checkpoints::{clear_progress, load_checkpoint, set_progress};
-use crate::migrations::{CHECKPOINTS, JOBS, SWEEP_JOBS};
+use crate::migrations::{CHECKPOINTS, CURVES, JOBS, SCALARS, SERIES, SWEEP_JOBS};
 use crate::sweeps::resolve_sweep;
 use crate::{
     check_amount, check_nonempty, unix_now, CheckpointStatus, JobId, JobState, Result, Store,
@@ -85,6 +85,10 @@ pub struct JobRow {
     pub started_at: Option<f64>,
     /// Unix seconds when it became done or failed.
     pub finished_at: Option<f64>,
+    /// The version of the caller's estimators that made its results
+    /// ([`crate::JobResult::results_version`]); `None` while it is not done, and for jobs done
+    /// before stores recorded it (schema version 1).
+    pub results_version: Option<u32>,
 }
 
 impl Store {
@@ -299,7 +303,7 @@ impl Store {
 
     /// The job with this id, if any.
     pub fn job(&self, id: JobId) -> Result<Option<JobRow>> {
-        let sql = format!("SELECT {JOB_COLUMNS} FROM {JOBS} WHERE id = ?1");
+        let sql = format!("SELECT {} FROM {JOBS} WHERE id = ?1", self.job_columns());
         let row = self
             .conn
             .prepare_cached(&sql)?
@@ -310,7 +314,7 @@ impl Store {
 
     /// The job with this scene hash, if any.
     pub fn job_by_hash(&self, hash: &str) -> Result<Option<JobRow>> {
-        let sql = format!("SELECT {JOB_COLUMNS} FROM {JOBS} WHERE hash = ?1");
+        let sql = format!("SELECT {} FROM {JOBS} WHERE hash = ?1", self.job_columns());
         let row = self
             .conn
             .prepare_cached(&sql)?
@@ -324,18 +328,67 @@ impl Store {
     pub fn jobs(&self, sweep: Option<&str>) -> Result<Vec<JobRow>> {
         let sweep = resolve_sweep(&self.conn, sweep)?;
         let sql = format!(
-            "SELECT {JOB_COLUMNS} FROM {JOBS}
+            "SELECT {} FROM {JOBS}
              WHERE ?1 IS NULL OR id IN (SELECT job_id FROM {SWEEP_JOBS} WHERE sweep_id = ?1)
-             ORDER BY id"
+             ORDER BY id",
+            self.job_columns()
         );
         let mut stmt = self.conn.prepare_cached(&sql)?;
         let rows = stmt.query_map([sweep], job_row)?;
         Ok(rows.collect::<rusqlite::Result<_>>()?)
     }
-}
 
-const JOB_COLUMNS: &str = "id, hash, scene, state, attempts, last_error, worker, heartbeat, \
-                           progress, wall_s, created_at, started_at, finished_at";
+    /// The columns of a [`JobRow`], as [`job_row`] reads them: a store of schema 1 (read as
+    /// it is) has no `results_version`.
+    fn job_columns(&self) -> &'static str {
+        if self.version >= 2 {
+            "id, hash, scene, state, attempts, last_error, worker, heartbeat, progress, wall_s, \
+             created_at, started_at, finished_at, results_version"
+        } else {
+            "id, hash, scene, state, attempts, last_error, worker, heartbeat, progress, wall_s, \
+             created_at, started_at, finished_at, NULL"
+        }
+    }
+
+    /// Puts back to `pending`, as if never run, every done job (of `sweep`, or of the store)
+    /// whose results were made by estimators older than `version`, or of an unknown version
+    /// ([`JobRow::results_version`] `None`): deletes their results (scalars, series, curves)
+    /// and resets their attempts, progress and wall time, in one transaction. Returns their
+    /// ids. Jobs of a newer version than `version` are left alone. An unknown sweep name is
+    /// [`StoreError::UnknownSweep`].
+    pub fn requeue_older_results(
+        &mut self,
+        sweep: Option<&str>,
+        version: u32,
+    ) -> Result<Vec<JobId>> {
+        let tx = self
+            .conn
+            .transaction_with_behavior(TransactionBehavior::Immediate)?;
+        let sweep = resolve_sweep(&tx, sweep)?;
+        let sql = format!(
+            "UPDATE {JOBS} SET state = 'pending', attempts = 0, released = 0, last_error = NULL,
+                 worker = NULL, heartbeat = NULL, started_at = NULL, finished_at = NULL,
+                 progress = 0, wall_s = 0, results_version = NULL
+             WHERE state = 'done' AND (results_version IS NULL OR results_version < ?2)
+               AND (?1 IS NULL OR id IN (SELECT job_id FROM {SWEEP_JOBS} WHERE sweep_id = ?1))
+             RETURNING id"
+        );
+        let mut ids: Vec<JobId> = tx
+            .prepare_cached(&sql)?
+            .query_map((sweep, version), |r| r.get(0))?
+            .collect::<rusqlite::Result<_>>()?;
+        ids.sort();
+        for table in [SCALARS, SERIES, CURVES] {
+            let sql = format!("DELETE FROM {table} WHERE job_id = ?1");
+            let mut stmt = tx.prepare_cached(&sql)?;
+            for id in &ids {
+                stmt.execute([id])?;
+            }
+        }
+        tx.commit()?;
+        Ok(ids)
+    }
+}
 
 fn job_row(r: &Row<'_>) -> rusqlite::Result<JobRow> {
     Ok(JobRow {
@@ -352,6 +405,7 @@ fn job_row(r: &Row<'_>) -> rusqlite::Result<JobRow> {
         created_at: r.get(10)?,
         started_at: r.get(11)?,
         finished_at: r.get(12)?,
+        results_version: r.get(13)?,
     })
 }
 

@@ -92,6 +92,9 @@ const JOURNAL_SIZE_LIMIT: i64 = 64 * 1024 * 1024;
 pub struct Store {
     conn: Connection,
     path: PathBuf,
+    /// The schema version of the file: [`SCHEMA_VERSION`] but for an older store read as it
+    /// is (one this process cannot write).
+    version: u32,
 }
 
 impl Store {
@@ -179,7 +182,7 @@ impl Store {
     }
 
     fn init(mut conn: Connection, path: PathBuf, create: bool) -> Result<Store> {
-        let setup = |conn: &mut Connection| -> Result<()> {
+        let setup = |conn: &mut Connection| -> Result<u32> {
             conn.busy_timeout(BUSY_TIMEOUT)?;
             // Reading the header first detects a non-database before any pragma writes it.
             let found = migrations::check_identity(conn, &path)?;
@@ -197,13 +200,24 @@ impl Store {
             conn.pragma_update(None, "journal_size_limit", JOURNAL_SIZE_LIMIT)?;
             // Must be set outside a transaction, so before migrating.
             conn.pragma_update(None, "foreign_keys", true)?;
-            migrations::migrate(conn, migrations::MIGRATIONS, &path)?;
-            migrations::check_tables(conn, &path)?;
+            // A store this process cannot write is read in the schema it has (its owner's
+            // next open brings it up to date); the columns of later versions read as NULL.
+            let version = if found == migrations::Found::Store && conn.is_readonly(MAIN_DB)? {
+                migrations::stored_version(conn)?
+            } else {
+                migrations::migrate(conn, migrations::MIGRATIONS, &path)?;
+                SCHEMA_VERSION
+            };
+            migrations::check_tables(conn, &path, version)?;
             conn.set_prepared_statement_cache_capacity(64);
-            Ok(())
+            Ok(version)
         };
         match setup(&mut conn) {
-            Ok(()) => Ok(Store { conn, path }),
+            Ok(version) => Ok(Store {
+                conn,
+                path,
+                version,
+            }),
             Err(StoreError::Sqlite(e)) => Err(open_error(&path, e)),
             Err(e) => Err(e),
         }
@@ -521,6 +535,49 @@ mod tests {
         assert_eq!(std::fs::read(&path).unwrap(), bytes);
         let wal = dir.join("odd %23 name?#.db-wal");
         assert!(std::fs::metadata(&wal).map_or(true, |m| m.len() == 0));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A store of schema 1, which kept no results version: read as it is (immutable, as a
+    /// store nobody can write), its done job reads with no version; opened for writing, it is
+    /// brought up to date keeping its results, and then its old results can be put back.
+    #[test]
+    fn a_store_of_schema_1_reads_without_results_versions_and_is_upgraded_when_written() {
+        let dir = std::env::temp_dir().join(format!("granular-store-v1-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("v1.db");
+        {
+            let mut conn = Connection::open(&path).unwrap();
+            conn.pragma_update(None, "foreign_keys", true).unwrap();
+            migrations::migrate(&mut conn, &migrations::MIGRATIONS[..1], &path).unwrap();
+            conn.execute_batch(
+                "INSERT INTO jobs (hash, scene, state, attempts, created_at, finished_at, progress)
+                     VALUES ('h', '{}', 'done', 1, 0, 1, 100);
+                 INSERT INTO scalars VALUES (1, 'T', 2.5, 0.1, 20, 100, 1);",
+            )
+            .unwrap();
+        }
+        let store = Store::open_immutable(&path).unwrap();
+        assert_eq!(store.version, 1);
+        let job = store.job_by_hash("h").unwrap().unwrap();
+        assert_eq!((job.state, job.results_version), (JobState::Done, None));
+        assert_eq!(store.jobs(None).unwrap(), vec![job.clone()]);
+        assert_eq!(store.job_scalars(job.id).unwrap()[0].mean, 2.5);
+        drop(store);
+
+        let mut store = Store::open(&path).unwrap();
+        assert_eq!(store.version, SCHEMA_VERSION);
+        let version: i64 = store
+            .conn
+            .pragma_query_value(None, "user_version", |r| r.get(0))
+            .unwrap();
+        assert_eq!(version, i64::from(SCHEMA_VERSION));
+        assert_eq!(store.job(job.id).unwrap().unwrap(), job, "kept as it was");
+        assert_eq!(store.job_scalars(job.id).unwrap().len(), 1);
+        store.check_integrity().unwrap();
+        assert_eq!(store.requeue_older_results(None, 1).unwrap(), vec![job.id]);
+        assert!(store.job_scalars(job.id).unwrap().is_empty());
+        drop(store);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

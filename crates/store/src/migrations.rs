@@ -121,6 +121,12 @@ CREATE TABLE curves (
     PRIMARY KEY (job_id, name)
 );
 "#,
+    // 2: which version of the caller's estimators made a done job's results.
+    r#"
+-- Set when the job is done; NULL while it is not, and for jobs done before this column was
+-- added (their version is unknown).
+ALTER TABLE jobs ADD COLUMN results_version INTEGER CHECK (results_version >= 0);
+"#,
 ];
 
 /// What [`check_identity`] found in a file it let through.
@@ -198,19 +204,24 @@ fn columns(conn: &Connection, table: &str) -> Result<Vec<(String, String)>> {
     Ok(rows.collect::<rusqlite::Result<_>>()?)
 }
 
-/// Refuses a store whose tables are not those of the current schema (after [`migrate`]): a
+/// Refuses a store whose tables are not those of schema `version` (the current one after
+/// [`migrate`], an older one for a store read as it is, [`stored_version`]): a
 /// table missing, or a column missing, added, renamed or retyped; or whose indexes or
 /// triggers are not ([`objects_differ`]). Its queries would fail
 /// later with "no such table" or "no such column" and the SQL of the query, some commands
 /// after others had written to it. The columns expected are those the migrations make in an
 /// empty database.
-pub(crate) fn check_tables(conn: &Connection, path: &Path) -> Result<()> {
+pub(crate) fn check_tables(conn: &Connection, path: &Path, version: u32) -> Result<()> {
     let damaged = |reason: String| StoreError::Damaged {
         path: path.to_path_buf(),
         reason,
     };
     let mut reference = Connection::open_in_memory()?;
-    migrate(&mut reference, MIGRATIONS, Path::new(":memory:"))?;
+    migrate(
+        &mut reference,
+        &MIGRATIONS[..version as usize],
+        Path::new(":memory:"),
+    )?;
     for table in TABLES {
         let found = columns(conn, table)?;
         if found.is_empty() {
@@ -369,6 +380,16 @@ fn check_version(found: i64, path: &Path) -> Result<()> {
     }
 }
 
+/// The schema version of the store `conn` (its `PRAGMA user_version`), for a store read in
+/// the schema it has: one this process cannot write, and so cannot bring up to date.
+pub(crate) fn stored_version(conn: &Connection) -> Result<u32> {
+    let found: i64 = conn.pragma_query_value(None, "user_version", |r| r.get(0))?;
+    u32::try_from(found).map_err(|_| StoreError::Invalid {
+        what: "user_version",
+        reason: format!("{found} is out of range"),
+    })
+}
+
 /// Applies the entries of `migrations` that `conn` lacks, in one exclusive transaction.
 /// `foreign_keys` must already be on (the pragma is ignored inside a transaction).
 pub(crate) fn migrate(conn: &mut Connection, migrations: &[&str], path: &Path) -> Result<()> {
@@ -503,7 +524,7 @@ mod tests {
         assert_eq!(identity(&mut conn).unwrap(), Found::NoTables);
         migrate(&mut conn, MIGRATIONS, Path::new(":memory:")).unwrap();
         assert_eq!(identity(&mut conn).unwrap(), Found::Store);
-        check_tables(&conn, Path::new("s.db")).unwrap();
+        check_tables(&conn, Path::new("s.db"), SCHEMA_VERSION).unwrap();
     }
 
     #[test]
@@ -523,7 +544,7 @@ mod tests {
 
         conn.pragma_update(None, "user_version", 1).unwrap();
         conn.execute_batch("DROP TABLE curves;").unwrap();
-        let err = check_tables(&conn, Path::new("s.db")).unwrap_err();
+        let err = check_tables(&conn, Path::new("s.db"), SCHEMA_VERSION).unwrap_err();
         assert_eq!(
             err.to_string(),
             "s.db: damaged sweep store: table curves is missing (file left untouched)"

@@ -71,6 +71,10 @@ pub struct JobResult<'a> {
     pub collisions_per_particle: f64,
     /// Wall seconds of the whole run, over all resumptions.
     pub wall_s: f64,
+    /// The version of the caller's estimators that made these results, kept with the job
+    /// ([`crate::JobRow::results_version`]) so that results of older estimators can be told
+    /// apart and measured again ([`Store::requeue_older_results`]).
+    pub results_version: u32,
 }
 
 /// A scalar of a done job, with the job's scene ([`Store::scalars`]).
@@ -111,10 +115,16 @@ impl Store {
         delete_checkpoint(&tx, job)?;
         set_progress(&tx, job, result.collisions_per_particle, result.wall_s)?;
         let sql = format!(
-            "UPDATE {JOBS} SET state = ?2, finished_at = ?3, last_error = NULL WHERE id = ?1"
+            "UPDATE {JOBS} SET state = ?2, finished_at = ?3, last_error = NULL,
+                 results_version = ?4
+             WHERE id = ?1"
         );
-        tx.prepare_cached(&sql)?
-            .execute((job, JobState::Done, unix_now()))?;
+        tx.prepare_cached(&sql)?.execute((
+            job,
+            JobState::Done,
+            unix_now(),
+            result.results_version,
+        ))?;
         tx.commit()?;
         Ok(true)
     }

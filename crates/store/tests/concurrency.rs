@@ -45,6 +45,7 @@ fn work(path: std::path::PathBuf, worker: String, barrier: Arc<Barrier>) -> Vec<
             curves: &[],
             collisions_per_particle: 20.0,
             wall_s: 0.2,
+            results_version: 1,
         };
         assert!(store.finish_job(job, &worker, &result).unwrap());
         mine.push(job);

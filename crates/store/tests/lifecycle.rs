@@ -87,6 +87,7 @@ fn a_stale_running_job_is_taken_over() {
         curves: &[],
         collisions_per_particle: 700.0,
         wall_s: 7.0,
+        results_version: 1,
     };
     assert!(!store.finish_job(job, "a", &result).unwrap());
     assert_eq!(store.fail_job(job, "a", "boom", 3).unwrap(), None);
@@ -300,6 +301,7 @@ fn finish_job_writes_results_and_removes_the_checkpoint() {
         curves: &curves,
         collisions_per_particle: 200.0,
         wall_s: 2.0,
+        results_version: 1,
     };
     assert!(store.finish_job(job, "w", &result).unwrap());
 
@@ -364,6 +366,7 @@ fn finish_job_refuses_a_curve_that_is_not_json_and_writes_nothing() {
         }],
         collisions_per_particle: 10.0,
         wall_s: 1.0,
+        results_version: 1,
     };
     let err = store.finish_job(job, "w", &result).unwrap_err();
     assert!(err.to_string().contains("g_r"), "{err}");
@@ -385,4 +388,83 @@ fn bad_numbers_are_refused() {
     assert!(store
         .save_checkpoint(c.job, "w", &checkpoint(b"x", -5.0), &[], &[])
         .is_err());
+}
+
+/// A done job keeps the version of the estimators that made its results; putting back the
+/// older ones takes exactly the done jobs of lower versions (of the sweep asked for), deletes
+/// their results and resets them to never run, and leaves the current and newer ones, and
+/// the jobs not done, as they were.
+#[test]
+fn done_jobs_of_older_results_are_put_back_with_their_results_deleted() {
+    let (mut store, _, ids) = planned(5);
+    let other = store
+        .plan_sweep("other", r#"{"grid":{}}"#, [common::job(4)])
+        .unwrap();
+    assert_eq!(other.existing, 1, "job 4 is in both sweeps");
+    // Versions 0, 1, 2 and 0 for jobs 0–3; job 4 stays running.
+    for (i, version) in [0, 1, 2, 0].into_iter().enumerate() {
+        let c = claim(&mut store, "w").unwrap();
+        assert_eq!(c.job, ids[i]);
+        let result = JobResult {
+            scalars: &[scalar("T", 1.0, 0.1, 100.0)],
+            series: &[point("T", 0, 1.0)],
+            curves: &[Curve {
+                name: "vdf".into(),
+                payload: "[1]".into(),
+            }],
+            collisions_per_particle: 100.0,
+            wall_s: 1.0,
+            results_version: version,
+        };
+        assert!(store.finish_job(c.job, "w", &result).unwrap());
+        assert_eq!(
+            store.job(c.job).unwrap().unwrap().results_version,
+            Some(version)
+        );
+    }
+    assert_eq!(claim(&mut store, "w").unwrap().job, ids[4]);
+    assert_eq!(store.job(ids[4]).unwrap().unwrap().results_version, None);
+
+    // Only sweep "other": job 4 is running, so nothing.
+    assert!(store
+        .requeue_older_results(Some("other"), 1)
+        .unwrap()
+        .is_empty());
+    let again = store.requeue_older_results(Some("s"), 1).unwrap();
+    assert_eq!(again, vec![ids[0], ids[3]]);
+    for &job in &again {
+        let row = store.job(job).unwrap().unwrap();
+        assert_eq!(row.state, JobState::Pending);
+        assert_eq!(
+            (row.attempts, row.progress, row.wall_s),
+            (0, 0.0, 0.0),
+            "as never run"
+        );
+        assert_eq!((row.results_version, row.finished_at), (None, None));
+        assert!(store.job_scalars(job).unwrap().is_empty());
+        assert!(store.series(job).unwrap().is_empty());
+        assert!(store.curves(job).unwrap().is_empty());
+    }
+    for (job, version) in [(ids[1], 1), (ids[2], 2)] {
+        let row = store.job(job).unwrap().unwrap();
+        assert_eq!(
+            (row.state, row.results_version),
+            (JobState::Done, Some(version))
+        );
+        assert_eq!(store.job_scalars(job).unwrap().len(), 1);
+        assert_eq!(store.series(job).unwrap().len(), 1);
+        assert_eq!(store.curves(job).unwrap().len(), 1);
+    }
+    assert_eq!(state(&store, ids[4]), (JobState::Running, 1));
+    // Put back, they run again (a first attempt); a second call finds nothing.
+    assert!(store.requeue_older_results(None, 1).unwrap().is_empty());
+    let c = claim(&mut store, "w").unwrap();
+    assert_eq!(
+        (c.job, c.attempts, c.origin),
+        (ids[0], 1, ClaimOrigin::Pending)
+    );
+    assert!(matches!(
+        store.requeue_older_results(Some("nope"), 1),
+        Err(granular_store::StoreError::UnknownSweep(_))
+    ));
 }

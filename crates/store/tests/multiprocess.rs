@@ -54,6 +54,7 @@ fn child(db: &str) {
             curves: &[],
             collisions_per_particle: 1.0,
             wall_s: 0.0,
+            results_version: 1,
         };
         assert!(store.finish_job(claim.job, &worker, &result).unwrap());
         println!("job {}", claim.job);

@@ -98,6 +98,11 @@ pub struct RunArgs {
         allow_negative_numbers = true
     )]
     pub max_attempts: u32,
+    /// First put back every done job whose results were made by older estimators than this
+    /// program's, or by estimators of no recorded version (`sweep status` counts them): their
+    /// results are deleted and they run again, from the start, with the other jobs left.
+    #[arg(long)]
+    pub redo_older: bool,
 }
 
 /// `sweep status`.

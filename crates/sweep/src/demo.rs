@@ -31,6 +31,7 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
         checkpoint_every: 30.0,
         stale_after: 60.0,
         max_attempts: 3,
+        redo_older: false,
     };
     // A bad flag writes nothing: checked before the plan goes into the store.
     run::check(&run_args)?;

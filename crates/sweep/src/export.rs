@@ -1,5 +1,6 @@
 //! `sweep export`: every job with its id, hash, sweeps, scene, state, attempts, last error,
-//! progress, wall time and results, for pandas.
+//! progress, wall time, results and the version of the estimators that made them
+//! (`results_version`, empty or null when not done or not recorded), for pandas.
 //!
 //! Results are those of done jobs only (the partial statistics of unfinished jobs are not
 //! results). CSV has one row per job: the scene parameters, `observables` and `targets`
@@ -73,6 +74,7 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode> {
                 "last_error",
                 "progress",
                 "wall_s",
+                "results_version",
             ] {
                 header.push(h.to_string());
             }
@@ -110,6 +112,7 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode> {
                 row.push(j.last_error.clone().unwrap_or_default());
                 row.push(csv_num(j.progress));
                 row.push(csv_num(j.wall_s));
+                row.push(j.results_version.map_or(String::new(), |v| v.to_string()));
                 row.push(reasons.get(&j.id).cloned().unwrap_or_default());
                 let mine = results.get(&j.id);
                 for name in &names {
@@ -154,6 +157,7 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode> {
                         "last_error": j.last_error,
                         "progress": j.progress,
                         "wall_s": j.wall_s,
+                        "results_version": j.results_version,
                         "steady_reason": reasons.get(&j.id),
                         "results": res,
                     });
@@ -169,6 +173,9 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode> {
         }
     }
     std::io::stdout().write_all(out.as_bytes())?;
+    if let Some(note) = outcome::version_note(&jobs.iter().collect::<Vec<_>>()) {
+        eprintln!("note: {note}");
+    }
     Ok(ExitCode::SUCCESS)
 }
 

@@ -3,13 +3,13 @@
 //! synchronisation point, the engine's curves (VDFs, profiles, g(r), … as JSON), and the
 //! `run` curve with the rest of the report.
 //!
-//! The store has no result metadata, so the steady-state flag is the scalar `steady` (1 or
-//! 0, no error bar), next to `drift_z` (the engine's half-run drift statistic, NaN when it
-//! could not be computed) and `tc_fraction` (share of collisions made elastic by the TC
-//! model).
+//! The store keeps no result metadata but the estimators' version, so the steady-state flag
+//! is the scalar `steady` (1 or 0, no error bar), next to `drift_z` (the engine's half-run
+//! drift statistic, NaN when it could not be computed) and `tc_fraction` (share of
+//! collisions made elastic by the TC model).
 
-use granular_engine::{Engine, Report};
-use granular_store::{Curve, Scalar, SeriesPoint};
+use granular_engine::{Engine, Report, RESULTS_VERSION};
+use granular_store::{Curve, JobRow, JobState, Scalar, SeriesPoint};
 use serde_json::json;
 
 /// Name of the curve holding the run information (steady reason, counters, conservation).
@@ -121,6 +121,51 @@ pub fn steady_reason(payload: &str) -> Option<String> {
     v.get("steady_reason")?.as_str().map(str::to_string)
 }
 
+/// A note on the done jobs among `jobs` whose results were not made by this program's
+/// estimators ([`RESULTS_VERSION`]): older ones (or of no recorded version), which `sweep run
+/// --redo-older` measures again, and newer ones, made by a later version of the program.
+/// `None` when every done job's results are of this version.
+pub fn version_note(jobs: &[&JobRow]) -> Option<String> {
+    let done = || jobs.iter().filter(|j| j.state == JobState::Done);
+    let count = |f: &dyn Fn(Option<u32>) -> bool| done().filter(|j| f(j.results_version)).count();
+    let unknown = count(&|v| v.is_none());
+    let older = count(&|v| v.is_some_and(|v| v < RESULTS_VERSION));
+    let newer = count(&|v| v.is_some_and(|v| v > RESULTS_VERSION));
+    let total = done().count();
+    let mut parts = Vec::new();
+    if unknown + older > 0 {
+        let of = match (older, unknown) {
+            (_, 0) => "older estimators".to_string(),
+            (0, _) => "estimators of no recorded version (done before stores kept one)".to_string(),
+            _ => format!("older estimators ({older}) or of no recorded version ({unknown})"),
+        };
+        let n = unknown + older;
+        parts.push(format!(
+            "{n} of the {total} done jobs {} results of {of}, not of this program's (results \
+             version {RESULTS_VERSION}); sweep run --redo-older measures {} again",
+            holds(n),
+            if n == 1 { "it" } else { "them" }
+        ));
+    }
+    if newer > 0 {
+        parts.push(format!(
+            "{newer} of the {total} done jobs {} results of a newer version of the estimators \
+             than this program's ({RESULTS_VERSION})",
+            holds(newer)
+        ));
+    }
+    (!parts.is_empty()).then(|| parts.join("; "))
+}
+
+/// The verb of "`n` of the … done jobs hold(s)".
+fn holds(n: usize) -> &'static str {
+    if n == 1 {
+        "holds"
+    } else {
+        "hold"
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -154,5 +199,58 @@ mod tests {
         assert_eq!(all.len(), report.curves.len() + 1);
         let run = all.iter().find(|c| c.name == RUN_CURVE).unwrap();
         assert_eq!(steady_reason(&run.payload), report.steady_reason);
+    }
+
+    /// The note counts done jobs only, tells older from unrecorded and newer versions, and is
+    /// silent when every done job is of this program's version.
+    #[test]
+    fn the_version_note_counts_done_jobs_of_other_versions() {
+        let row = |state: JobState, version: Option<u32>| JobRow {
+            id: granular_store::JobId(1),
+            hash: String::new(),
+            scene: String::new(),
+            state,
+            attempts: 1,
+            last_error: None,
+            worker: None,
+            heartbeat: None,
+            progress: 0.0,
+            wall_s: 0.0,
+            created_at: 0.0,
+            started_at: None,
+            finished_at: None,
+            results_version: version,
+        };
+        let v = RESULTS_VERSION;
+        let current = row(JobState::Done, Some(v));
+        let pending = row(JobState::Pending, None);
+        assert_eq!(version_note(&[&current, &pending]), None);
+        let older = row(JobState::Done, v.checked_sub(1));
+        let newer = row(JobState::Done, Some(v + 1));
+        let note = version_note(&[&current, &older, &newer, &pending]).unwrap();
+        let of = if v == 0 {
+            "estimators of no recorded version (done before stores kept one)".to_string()
+        } else {
+            "older estimators".to_string()
+        };
+        assert_eq!(
+            note,
+            format!(
+                "1 of the 3 done jobs holds results of {of}, not of this program's (results \
+                 version {v}); sweep run --redo-older measures it again; 1 of the 3 done jobs \
+                 holds results of a newer version of the estimators than this program's ({v})"
+            )
+        );
+        let unknown = row(JobState::Done, None);
+        if v > 0 {
+            let note = version_note(&[&older, &unknown]).unwrap();
+            assert!(
+                note.starts_with(
+                    "2 of the 2 done jobs hold results of older estimators (1) or of no recorded \
+                     version (1), not of this program's"
+                ),
+                "{note}"
+            );
+        }
     }
 }

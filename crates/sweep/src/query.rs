@@ -28,7 +28,7 @@ use crate::args::{QueryArgs, QueryFormat};
 use crate::db;
 use crate::error::UsageError;
 use crate::grid::required_fields;
-use crate::outcome::DIAGNOSTICS;
+use crate::outcome::{self, DIAGNOSTICS};
 use crate::plan::plural;
 use crate::scene::{default_params, param_names, params, parse_stored, Param};
 use crate::table::{csv_line, csv_num, fmt_sig, json_num, Table};
@@ -143,8 +143,9 @@ pub(crate) struct Collected {
     pub rows: Vec<Row>,
     /// Why there are no rows, when there are none: `none of the 2 done jobs measured …`.
     pub empty: Option<String>,
-    /// What the rows leave out or count once, for a note: jobs not done, and jobs that
-    /// repeat another's run (`None` when nothing).
+    /// What the rows leave out, count once or show of other estimators, for a note: jobs
+    /// not done, jobs that repeat another's run, results of another version (`None` when
+    /// nothing).
     pub left_out: Option<String>,
 }
 
@@ -361,8 +362,9 @@ fn selected(filters: &[(String, Param)], params: &BTreeMap<String, Param>) -> bo
     filters.iter().all(|(k, v)| params.get(k) == Some(v))
 }
 
-/// What a query's rows do not show, for a note: the jobs not done (that `--where` selects),
-/// and the jobs counted once with another's run.
+/// What a query's rows do not show, for a note: the done jobs (that `--where` selects) whose
+/// results are of other estimators than this program's ([`outcome::version_note`]), the jobs
+/// not done, and the jobs counted once with another's run.
 fn left_out(
     store: &Store,
     sweep: Option<&str>,
@@ -370,7 +372,9 @@ fn left_out(
     mut repeats: Vec<JobId>,
 ) -> Result<Option<String>> {
     let (mut failed, mut waiting) = (0u64, 0u64);
-    for job in store.jobs(sweep)? {
+    let jobs = store.jobs(sweep)?;
+    let mut done = Vec::new();
+    for job in &jobs {
         let Ok(scene) = parse_stored(&job.scene) else {
             continue;
         };
@@ -378,12 +382,15 @@ fn left_out(
             continue;
         }
         match job.state {
-            JobState::Done => {}
+            JobState::Done => done.push(job),
             JobState::Failed => failed += 1,
             _ => waiting += 1,
         }
     }
     let mut parts = Vec::new();
+    if let Some(note) = outcome::version_note(&done) {
+        parts.push(note);
+    }
     if failed > 0 {
         parts.push(format!(
             "{} failed and not shown (sweep status gives the errors)",

@@ -16,6 +16,7 @@ use granular_store::{CheckpointStatus, JobId, JobRow, JobState, StateCounts};
 use crate::args::{StatusArgs, DEFAULT_STALE_AFTER};
 use crate::cost::{self, fmt_count, fmt_duration};
 use crate::db;
+use crate::outcome;
 use crate::plan::plural;
 use crate::scene::{label, parse_stored};
 use crate::table::Table;
@@ -135,6 +136,9 @@ pub fn run(args: &StatusArgs) -> Result<ExitCode> {
              than they have had (`sweep run --max-attempts {}` retries all)\n",
             most + 1
         ));
+    }
+    if let Some(note) = outcome::version_note(&jobs.iter().collect::<Vec<_>>()) {
+        out.push_str(&format!("results: {note}\n"));
     }
     out.push_str(&throughput(&jobs, &gone));
     use std::io::Write;
@@ -288,6 +292,7 @@ mod tests {
             created_at: 0.0,
             started_at: None,
             finished_at: None,
+            results_version: None,
         }
     }
 

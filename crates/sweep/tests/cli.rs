@@ -315,6 +315,7 @@ fn fabricated(dir: &Dir) {
             curves: &[],
             collisions_per_particle: 400.0,
             wall_s: 1.0,
+            results_version: granular_engine::RESULTS_VERSION,
         };
         assert!(store.finish_job(claim.job, "test", &result).unwrap());
     }

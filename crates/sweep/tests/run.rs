@@ -161,6 +161,77 @@ mod end_to_end {
         );
     }
 
+    /// Results of other estimators than the program's are noted by `status`, `query` and
+    /// `export`: here a done job with no version recorded, as stores before versions kept
+    /// none. A plain `run` leaves them; `run --redo-older` measures them again, to the same
+    /// numbers (a scene and seed fix the trajectory whatever the estimators' version), and
+    /// the notes are gone.
+    #[test]
+    fn results_of_older_estimators_are_noted_and_measured_again_to_the_same_numbers() {
+        let dir = reference("redo-older", &grid("redo", 100, 400, "0.1, \"inf\"", 1));
+        let (results, series) = (util::results(&dir.store()), util::series(&dir.store()));
+        let curves = |store: &Store| -> Vec<_> {
+            let jobs = store.jobs(None).unwrap();
+            jobs.iter().map(|j| store.curves(j.id).unwrap()).collect()
+        };
+        let before = curves(&dir.store());
+        let version = granular_engine::RESULTS_VERSION;
+        let versions = |store: &Store| -> Vec<Option<u32>> {
+            let jobs = store.jobs(None).unwrap();
+            jobs.iter().map(|j| j.results_version).collect()
+        };
+        assert_eq!(versions(&dir.store()), [Some(version); 2]);
+        let clean = dir.ok(&["status"]).stdout;
+        assert!(!clean.contains("results: "), "{clean}");
+        let raw = dir.raw();
+        raw.execute("UPDATE jobs SET results_version = NULL WHERE id = 1", [])
+            .unwrap();
+        drop(raw);
+
+        let note = format!(
+            "1 of the 2 done jobs holds results of estimators of no recorded version (done \
+             before stores kept one), not of this program's (results version {version}); sweep \
+             run --redo-older measures it again"
+        );
+        let status = dir.ok(&["status"]).stdout;
+        assert!(status.contains(&format!("\nresults: {note}\n")), "{status}");
+        let query = dir.ok(&["query", "lambda", "--by", "mu"]);
+        assert_eq!(query.stderr, format!("note: {note}\n"), "{query}");
+        let export = dir.ok(&["export", "--format", "csv"]);
+        assert_eq!(export.stderr, format!("note: {note}\n"), "{export}");
+        let csv: Vec<Vec<&str>> = export
+            .stdout
+            .lines()
+            .map(|l| l.split(',').collect())
+            .collect();
+        let col = csv[0].iter().position(|h| *h == "results_version").unwrap();
+        let own = version.to_string();
+        assert_eq!((csv[1][col], csv[2][col]), ("", own.as_str()));
+
+        // A plain run has nothing to do and keeps the old results.
+        let run = dir.ok(&["run", "--workers", "2"]);
+        assert!(done_ids(&run).is_empty(), "{run}");
+        assert_eq!(util::results(&dir.store()), results);
+
+        let run = dir.ok(&["run", "--workers", "2", "--redo-older"]);
+        assert_eq!(done_ids(&run), [1], "{run}");
+        assert!(
+            run.stderr.starts_with(&format!(
+                "note: 1 done job of older estimators (or of no recorded version) put back to \
+                 run again with results version {version}\n"
+            )),
+            "{run}"
+        );
+        let store = dir.store();
+        assert_eq!(versions(&store), [Some(version); 2]);
+        assert_eq!(util::results(&store), results, "scalars differ");
+        assert_eq!(util::series(&store), series, "series differ");
+        assert_eq!(curves(&store), before, "curves differ");
+        let status = dir.ok(&["status"]).stdout;
+        assert!(!status.contains("results: "), "{status}");
+        assert_eq!(dir.ok(&["query", "lambda", "--by", "mu"]).stderr, "");
+    }
+
     /// Jobs of one point and seed that differ only in their observables or targets ran one
     /// trajectory: the query counts that run once (by its longest job), not as replicas,
     /// and says which jobs it left out.

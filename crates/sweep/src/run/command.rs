@@ -22,6 +22,7 @@ use std::sync::mpsc;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use anyhow::{Context, Result};
+use granular_engine::RESULTS_VERSION;
 use granular_store::worker_id;
 
 use super::coordinator::{Coordinator, End, Slot};
@@ -101,7 +102,15 @@ pub fn check(args: &RunArgs) -> Result<(), UsageError> {
 /// `sweep run`.
 pub fn run(args: &RunArgs) -> Result<ExitCode> {
     let settings = Settings::from_args(args)?;
-    let store = db::open_existing_for_writing(&args.db.db)?;
+    let mut store = db::open_existing_for_writing(&args.db.db)?;
+    if args.redo_older {
+        let again = store.requeue_older_results(None, RESULTS_VERSION)?;
+        eprintln!(
+            "note: {} of older estimators (or of no recorded version) put back to run again \
+             with results version {RESULTS_VERSION}",
+            plural(again.len() as u64, "done job")
+        );
+    }
     // A job can also fail for good at a claim: the takeover of a dead process's job that has
     // no attempt left. The run counts those from the store.
     let failed_before = store.status()?.counts.failed;

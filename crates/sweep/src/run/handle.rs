@@ -1,7 +1,7 @@
 //! How the coordinator of `sweep run` handles what the workers and the signals tell it.
 
 use anyhow::Result;
-use granular_engine::FORMAT_VERSION;
+use granular_engine::{FORMAT_VERSION, RESULTS_VERSION};
 use granular_store::{JobId, JobResult, JobState, NewCheckpoint};
 
 use super::coordinator::{Coordinator, End, Held};
@@ -125,6 +125,7 @@ impl Coordinator {
                     curves: &outcome.curves,
                     collisions_per_particle: outcome.cpp,
                     wall_s: outcome.wall_s,
+                    results_version: RESULTS_VERSION,
                 };
                 let worker = self.slots[slot].worker.clone();
                 if !lost && self.store.finish_job(job, &worker, &result)? {
