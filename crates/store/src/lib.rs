@@ -7,9 +7,10 @@
 //!
 //! ```text
 //!   plan_sweep / add_job ──► pending ──claim_job──► running ──finish_job──► done
-//!                              ▲  ▲                  │  │
-//!                  release_job │  └──fail_job (attempts < max)
-//!                              └─────────────────────┘  └──fail_job (attempts = max)──► failed
+//!                            ▲ ▲ ▲                  │  │                       │
+//!                release_job │ │ └──fail_job (attempts < max)                  │
+//!                            │ └────────────────────┘  └──fail_job (attempts = max)──► failed
+//!                            └── requeue_older_results (results deleted) ───┘
 //! ```
 //!
 //! # Locking/Concurrency
@@ -32,7 +33,9 @@
 //! # Compatibility
 //!
 //! The schema version is `PRAGMA user_version`; [`SCHEMA_VERSION`] is the number of entries of
-//! an append-only list of migrations, and opening an older store upgrades it in place. A store
+//! an append-only list of migrations, and opening an older store upgrades it in place, unless
+//! this process cannot write it: then it is read in the schema it has, the columns of later
+//! versions reading as NULL (a job's `results_version`: unknown). A store
 //! written by a newer program is refused with [`StoreError::NewerSchema`] and not modified.
 //! Files that are not SQLite databases ([`StoreError::NotADatabase`]), or SQLite databases of
 //! another application (recognised by `PRAGMA application_id`, [`StoreError::NotAStore`]), are
@@ -99,7 +102,7 @@ pub struct Store {
 
 impl Store {
     /// Opens the store at `path`, creating the file if it is missing, and brings its schema
-    /// up to [`SCHEMA_VERSION`].
+    /// up to [`SCHEMA_VERSION`] (a store SQLite opens read-only is read in its own schema).
     ///
     /// Sets WAL journal mode, `synchronous = NORMAL`, `foreign_keys = ON` and a busy timeout
     /// of [`BUSY_TIMEOUT`]. Refuses, without writing to the file, one that is not an SQLite
@@ -122,7 +125,8 @@ impl Store {
     /// Opens the store at `path` like [`Store::open`], but only if it is one already: a
     /// missing file is an [`StoreError::Open`] error (it is not created), and an empty file or
     /// an SQLite database without tables is refused with [`StoreError::Uninitialised`],
-    /// without writing to it. An older schema is still brought up to [`SCHEMA_VERSION`].
+    /// without writing to it. An older schema is still brought up to [`SCHEMA_VERSION`] where
+    /// this process can write the file, and read as it is where it cannot.
     ///
     /// A store that this process cannot write, whose WAL index (`-shm`) does not exist and
     /// whose WAL holds nothing, is read as an immutable file: SQLite would otherwise create
@@ -203,12 +207,12 @@ impl Store {
             // A store this process cannot write is read in the schema it has (its owner's
             // next open brings it up to date); the columns of later versions read as NULL.
             let version = if found == migrations::Found::Store && conn.is_readonly(MAIN_DB)? {
-                migrations::stored_version(conn)?
+                migrations::check_as_it_is(conn, &path)?
             } else {
                 migrations::migrate(conn, migrations::MIGRATIONS, &path)?;
+                migrations::check_tables(conn, &path, SCHEMA_VERSION)?;
                 SCHEMA_VERSION
             };
-            migrations::check_tables(conn, &path, version)?;
             conn.set_prepared_statement_cache_capacity(64);
             Ok(version)
         };

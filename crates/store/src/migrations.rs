@@ -205,7 +205,7 @@ fn columns(conn: &Connection, table: &str) -> Result<Vec<(String, String)>> {
 }
 
 /// Refuses a store whose tables are not those of schema `version` (the current one after
-/// [`migrate`], an older one for a store read as it is, [`stored_version`]): a
+/// [`migrate`], an older one for a store read as it is, [`check_as_it_is`]): a
 /// table missing, or a column missing, added, renamed or retyped; or whose indexes or
 /// triggers are not ([`objects_differ`]). Its queries would fail
 /// later with "no such table" or "no such column" and the SQL of the query, some commands
@@ -380,14 +380,21 @@ fn check_version(found: i64, path: &Path) -> Result<()> {
     }
 }
 
-/// The schema version of the store `conn` (its `PRAGMA user_version`), for a store read in
-/// the schema it has: one this process cannot write, and so cannot bring up to date.
-pub(crate) fn stored_version(conn: &Connection) -> Result<u32> {
-    let found: i64 = conn.pragma_query_value(None, "user_version", |r| r.get(0))?;
-    u32::try_from(found).map_err(|_| StoreError::Invalid {
+/// Checks the tables of a store that this process cannot write, and so cannot bring up to
+/// date, against the schema of its own version, and returns that version. Version and tables
+/// are read in one transaction, so that an owner migrating the file meanwhile is seen whole
+/// or not at all; a version newer than this code's is [`StoreError::NewerSchema`].
+pub(crate) fn check_as_it_is(conn: &mut Connection, path: &Path) -> Result<u32> {
+    let tx = conn.transaction()?;
+    let found: i64 = tx.pragma_query_value(None, "user_version", |r| r.get(0))?;
+    check_version(found, path)?;
+    let version = u32::try_from(found).map_err(|_| StoreError::Invalid {
         what: "user_version",
         reason: format!("{found} is out of range"),
-    })
+    })?;
+    check_tables(&tx, path, version)?;
+    tx.commit()?;
+    Ok(version)
 }
 
 /// Applies the entries of `migrations` that `conn` lacks, in one exclusive transaction.

@@ -123,7 +123,8 @@ pub fn steady_reason(payload: &str) -> Option<String> {
 
 /// A note on the done jobs among `jobs` whose results were not made by this program's
 /// estimators ([`RESULTS_VERSION`]): older ones (or of no recorded version), which `sweep run
-/// --redo-older` measures again, and newer ones, made by a later version of the program.
+/// --redo-older` runs again (all of the store's, not only those of `jobs`), and newer ones,
+/// made by a later version of the program.
 /// `None` when every done job's results are of this version.
 pub fn version_note(jobs: &[&JobRow]) -> Option<String> {
     let done = || jobs.iter().filter(|j| j.state == JobState::Done);
@@ -142,9 +143,9 @@ pub fn version_note(jobs: &[&JobRow]) -> Option<String> {
         let n = unknown + older;
         parts.push(format!(
             "{n} of the {total} done jobs {} results of {of}, not of this program's (results \
-             version {RESULTS_VERSION}); sweep run --redo-older measures {} again",
+             version {RESULTS_VERSION}); sweep run --redo-older runs every such job of the store \
+             again",
             holds(n),
-            if n == 1 { "it" } else { "them" }
         ));
     }
     if newer > 0 {
@@ -225,32 +226,26 @@ mod tests {
         let current = row(JobState::Done, Some(v));
         let pending = row(JobState::Pending, None);
         assert_eq!(version_note(&[&current, &pending]), None);
-        let older = row(JobState::Done, v.checked_sub(1));
+        // Versions start at 1, so there is an older one.
+        let older = row(JobState::Done, Some(v - 1));
         let newer = row(JobState::Done, Some(v + 1));
         let note = version_note(&[&current, &older, &newer, &pending]).unwrap();
-        let of = if v == 0 {
-            "estimators of no recorded version (done before stores kept one)".to_string()
-        } else {
-            "older estimators".to_string()
-        };
         assert_eq!(
             note,
             format!(
-                "1 of the 3 done jobs holds results of {of}, not of this program's (results \
-                 version {v}); sweep run --redo-older measures it again; 1 of the 3 done jobs \
-                 holds results of a newer version of the estimators than this program's ({v})"
+                "1 of the 3 done jobs holds results of older estimators, not of this program's (results \
+                 version {v}); sweep run --redo-older runs every such job of the store again; \
+                 1 of the 3 done jobs holds results of a newer version of the estimators than this program's ({v})"
             )
         );
         let unknown = row(JobState::Done, None);
-        if v > 0 {
-            let note = version_note(&[&older, &unknown]).unwrap();
-            assert!(
-                note.starts_with(
-                    "2 of the 2 done jobs hold results of older estimators (1) or of no recorded \
-                     version (1), not of this program's"
-                ),
-                "{note}"
-            );
-        }
+        let note = version_note(&[&older, &unknown]).unwrap();
+        assert!(
+            note.starts_with(
+                "2 of the 2 done jobs hold results of older estimators (1) or of no recorded \
+                 version (1), not of this program's"
+            ),
+            "{note}"
+        );
     }
 }

@@ -543,13 +543,16 @@ fn theory_lines(
 
 fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
     let store = db::open_existing(&a.db.db)?;
-    if store.job(job)?.is_none() {
+    let Some(row) = store.job(job)? else {
         return Err(UsageError(format!(
             "--job: no job {} in {} (ids as in `sweep export`)",
             job.0,
             a.db.db.display()
         ))
         .into());
+    };
+    if let Some(note) = crate::outcome::version_note(&[&row]) {
+        eprintln!("note: {note}");
     }
     // The `run` record sits among the curves in the store, but is no curve.
     let curves: Vec<_> = store

@@ -16,12 +16,12 @@
 //! the same for every row (those every grid sets, and the others where they differ from the
 //! engine's default); JSON lists them all.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::process::ExitCode;
 
 use anyhow::Result;
 use granular_engine::Observable;
-use granular_store::{JobId, JobState, Store};
+use granular_store::{JobId, JobRow, JobState, Store};
 use serde_json::{json, Map, Value};
 
 use crate::args::{QueryArgs, QueryFormat};
@@ -322,6 +322,10 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
             None => same.push(p),
         }
     }
+    let shown: Vec<JobId> = runs
+        .iter()
+        .flat_map(|r| r.2.iter().map(|p| p.job))
+        .collect();
     let mut rows: Vec<Row> = runs
         .into_iter()
         .map(|(key, x, same)| {
@@ -345,7 +349,7 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
     let left_out = if done_jobs == 0 {
         None
     } else {
-        left_out(&store, args.sweep.as_deref(), &filters, repeats)?
+        left_out(&store, args.sweep.as_deref(), &filters, repeats, &shown)?
     };
     Ok(Collected {
         by,
@@ -362,18 +366,20 @@ fn selected(filters: &[(String, Param)], params: &BTreeMap<String, Param>) -> bo
     filters.iter().all(|(k, v)| params.get(k) == Some(v))
 }
 
-/// What a query's rows do not show, for a note: the done jobs (that `--where` selects) whose
+/// What a query's rows do not show, for a note: the jobs behind the rows (`shown`) whose
 /// results are of other estimators than this program's ([`outcome::version_note`]), the jobs
-/// not done, and the jobs counted once with another's run.
+/// (that `--where` selects) not done, and the jobs counted once with another's run.
 fn left_out(
     store: &Store,
     sweep: Option<&str>,
     filters: &[(String, Param)],
     mut repeats: Vec<JobId>,
+    shown: &[JobId],
 ) -> Result<Option<String>> {
     let (mut failed, mut waiting) = (0u64, 0u64);
     let jobs = store.jobs(sweep)?;
-    let mut done = Vec::new();
+    let shown: HashSet<JobId> = shown.iter().copied().collect();
+    let behind: Vec<&JobRow> = jobs.iter().filter(|j| shown.contains(&j.id)).collect();
     for job in &jobs {
         let Ok(scene) = parse_stored(&job.scene) else {
             continue;
@@ -382,13 +388,13 @@ fn left_out(
             continue;
         }
         match job.state {
-            JobState::Done => done.push(job),
+            JobState::Done => {}
             JobState::Failed => failed += 1,
             _ => waiting += 1,
         }
     }
     let mut parts = Vec::new();
-    if let Some(note) = outcome::version_note(&done) {
+    if let Some(note) = outcome::version_note(&behind) {
         parts.push(note);
     }
     if failed > 0 {

@@ -624,6 +624,7 @@ left: 3 jobs, 6.00e4 collisions (no speed measured yet: run `sweep run`)
             "state",
             "attempts",
             "last_error",
+            "results_version",
             "lambda",
             "lambda_stderr",
             "lambda_blocks",
@@ -638,6 +639,8 @@ left: 3 jobs, 6.00e4 collisions (no speed measured yet: run `sweep run`)
             ("1", "done", "inf")
         );
         assert_eq!(first[at("lambda_stderr")], "0.003");
+        let version = granular_engine::RESULTS_VERSION.to_string();
+        assert_eq!(first[at("results_version")], version);
         let json = dir
             .ok(&["export", "--format", "json", "--sweep", "q"])
             .stdout;
@@ -647,6 +650,10 @@ left: 3 jobs, 6.00e4 collisions (no speed measured yet: run `sweep run`)
         assert_eq!(list[0]["scene"]["mu"], "inf");
         assert_eq!(list[0]["results"]["lambda"]["stderr"], 0.003);
         assert_eq!(list[0]["results"]["steady"]["stderr"], Value::Null);
+        assert_eq!(
+            list[0]["results_version"],
+            serde_json::json!(granular_engine::RESULTS_VERSION)
+        );
     }
 }
 

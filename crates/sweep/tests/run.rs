@@ -191,12 +191,17 @@ mod end_to_end {
         let note = format!(
             "1 of the 2 done jobs holds results of estimators of no recorded version (done \
              before stores kept one), not of this program's (results version {version}); sweep \
-             run --redo-older measures it again"
+             run --redo-older runs every such job of the store again"
         );
         let status = dir.ok(&["status"]).stdout;
         assert!(status.contains(&format!("\nresults: {note}\n")), "{status}");
         let query = dir.ok(&["query", "lambda", "--by", "mu"]);
         assert_eq!(query.stderr, format!("note: {note}\n"), "{query}");
+        // Only the jobs behind the rows count: job 1 is the point μ = 0.1.
+        let other = dir.ok(&["query", "lambda", "--by", "e", "--where", "mu=inf"]);
+        assert_eq!(other.stderr, "", "{other}");
+        let plot = dir.ok(&["plot", "lambda", "--by", "mu", "-o", "l.svg"]);
+        assert!(plot.stderr.starts_with(&format!("note: {note}\n")), "{plot}");
         let export = dir.ok(&["export", "--format", "csv"]);
         assert_eq!(export.stderr, format!("note: {note}\n"), "{export}");
         let csv: Vec<Vec<&str>> = export
@@ -230,6 +235,9 @@ mod end_to_end {
         let status = dir.ok(&["status"]).stdout;
         assert!(!status.contains("results: "), "{status}");
         assert_eq!(dir.ok(&["query", "lambda", "--by", "mu"]).stderr, "");
+        let run = dir.ok(&["run", "--redo-older"]);
+        assert!(done_ids(&run).is_empty(), "{run}");
+        assert!(run.stderr.contains("none to run again"), "{run}");
     }
 
     /// Jobs of one point and seed that differ only in their observables or targets ran one

@@ -105,11 +105,18 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
     let mut store = db::open_existing_for_writing(&args.db.db)?;
     if args.redo_older {
         let again = store.requeue_older_results(None, RESULTS_VERSION)?;
-        eprintln!(
-            "note: {} of older estimators (or of no recorded version) put back to run again \
-             with results version {RESULTS_VERSION}",
-            plural(again.len() as u64, "done job")
-        );
+        if again.is_empty() {
+            eprintln!(
+                "note: every done job holds results of this program's estimators or newer ones \
+                 (results version {RESULTS_VERSION} or above): none to run again"
+            );
+        } else {
+            eprintln!(
+                "note: {} of older estimators (or of no recorded version) put back to run again \
+                 with results version {RESULTS_VERSION}",
+                plural(again.len() as u64, "done job")
+            );
+        }
     }
     // A job can also fail for good at a claim: the takeover of a dead process's job that has
     // no attempt left. The run counts those from the store.
