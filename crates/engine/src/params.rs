@@ -77,7 +77,8 @@ pub struct Scene {
     /// Largest distance of g(r) and the velocity correlations, in d (at most L/2). Default 5.
     #[serde(default = "default_gr_rmax")]
     pub gr_rmax: f64,
-    /// Shell width of g(r), in d. Default 0.05.
+    /// Shell width of g(r), in d: 1/k for a whole k, so that a shell starts at contact.
+    /// Default 0.05.
     #[serde(default = "default_gr_dr")]
     pub gr_dr: f64,
 }
@@ -268,6 +269,17 @@ impl Scene {
                 "a number ≥ gr_rmax/10^4 (at most 10^4 shells)",
             ));
         }
+        // The shells start at r = 0, so one of their edges must fall on contact, r = d:
+        // otherwise the shell across it is partly empty (no pair is closer than d) and g(r)
+        // there, the contact value, reads low (by a third at gr_dr = 0.03).
+        let per_diameter = (1.0 / self.gr_dr).round();
+        if (per_diameter * self.gr_dr - 1.0).abs() > 1e-9 {
+            return Err(bad(
+                "gr_dr",
+                self.gr_dr,
+                "1/k for a whole k (e.g. 0.05, 0.1, 0.025), so that a shell starts at contact",
+            ));
+        }
         for (name, &target) in &self.targets {
             let o = Observable::from_name(name)
                 .map_err(|_| SceneError::UnknownObservable(name.clone()))?;
@@ -448,6 +460,22 @@ mod tests {
         t.validate().unwrap();
         t.gr_dr = 1e-9;
         assert!(t.validate().unwrap_err().to_string().starts_with("gr_dr: "));
+        // Shells whose edges miss contact.
+        for dr in [0.03, 0.3, 0.07] {
+            t.gr_dr = dr;
+            assert_eq!(
+                t.validate().unwrap_err().to_string(),
+                format!(
+                    "gr_dr: expected 1/k for a whole k (e.g. 0.05, 0.1, 0.025), so that a shell \
+                     starts at contact, got {dr}"
+                )
+            );
+        }
+        for dr in [0.05, 0.1, 0.025, 1.0 / 3.0, 0.5, 1.0] {
+            t.gr_dr = dr;
+            t.validate().unwrap();
+        }
+        t.gr_dr = 0.05;
         let mut t = s;
         t.collisions = 2e12; // 10^15 collisions of N = 1000
         t.validate().unwrap();

@@ -312,7 +312,8 @@ pub struct SimArgs {
     /// the box, L/2, taken as L/2).
     #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
     pub gr_rmax: f64,
-    /// Shell width of g(r) and the velocity correlations, diameters.
+    /// Shell width of g(r) and the velocity correlations, diameters: 1/k for a whole k (a
+    /// shell starts at contact).
     #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
     pub gr_dr: f64,
 }

@@ -201,7 +201,10 @@ mod end_to_end {
         let other = dir.ok(&["query", "lambda", "--by", "e", "--where", "mu=inf"]);
         assert_eq!(other.stderr, "", "{other}");
         let plot = dir.ok(&["plot", "lambda", "--by", "mu", "-o", "l.svg"]);
-        assert!(plot.stderr.starts_with(&format!("note: {note}\n")), "{plot}");
+        assert!(
+            plot.stderr.starts_with(&format!("note: {note}\n")),
+            "{plot}"
+        );
         let export = dir.ok(&["export", "--format", "csv"]);
         assert_eq!(export.stderr, format!("note: {note}\n"), "{export}");
         let csv: Vec<Vec<&str>> = export
