@@ -150,11 +150,14 @@ fn equilibrium_structure_and_pressure_are_those_of_hard_spheres() {
             .collect();
     let mean_far = far.iter().sum::<f64>() / far.len() as f64;
     assert!((mean_far - 1.0).abs() < 0.02, "g(r > 2.5) = {mean_far}");
-    let contact = g[gr.x.iter().position(|&x| x > 1.0).unwrap()];
+    // The first shell's mean over [d, d + gr_dr) lies below the contact value by about
+    // gr_dr |g'(d)| / 2, ~1% here; Carnahan–Starling is good to well under 1% at φ = 0.1.
+    let first = gr.x.iter().position(|&x| x > 1.0).unwrap();
+    let (contact, err) = (g[first], gr.err["g"][first]);
     let cs = carnahan_starling_g(phi);
     assert!(
-        (contact / cs - 1.0).abs() < 0.06,
-        "g(1+) = {contact} vs CS {cs}"
+        close(contact, cs, err, 3.0, 0.02),
+        "g(1+) = {contact} ± {err} vs CS {cs}"
     );
     let n = 6.0 * phi / std::f64::consts::PI;
     let t = stat(&r, "T").mean;
