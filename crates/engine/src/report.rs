@@ -12,7 +12,9 @@ use crate::vec3::{norm2, sub};
 /// error bars are made. Results kept by a caller (the store's jobs) carry it, so that those
 /// made by older estimators can be told apart and measured again; the trajectory of a scene
 /// and seed does not depend on it. Raise it whenever a statistic or its error bar changes
-/// for the same trajectory, and say here what changed.
+/// for the same trajectory, and say here what changed. A change to what the statistics
+/// accumulate during a run must raise [`crate::FORMAT_VERSION`] too: a job resumed from a
+/// checkpoint of the old sums would otherwise finish under the new version.
 ///
 /// Version 1: the estimators of the first stores that recorded a version: Eq. 17's cell
 /// reference about the cell means of the velocities about the imposed profile, Eq. 18's
