@@ -27,7 +27,7 @@ pub fn densest_start(n: usize) -> f64 {
 }
 
 /// Whether an initial state of `n` spheres at `phi` can be built, decided without building
-/// it: random insertion up to [`RANDOM_INSERTION_MAX_PHI`] (falling back on the lattice,
+/// it: random insertion up to `RANDOM_INSERTION_MAX_PHI` (falling back on the lattice,
 /// which fits there for all but the smallest `n`), the lattice above.
 pub fn check_start(n: usize, phi: f64) -> Result<(), SceneError> {
     if phi > RANDOM_INSERTION_MAX_PHI && phi > densest_start(n) * (1.0 - 1e-6) {

@@ -63,7 +63,7 @@ fn comoving_by_default(scene: &Scene, m: usize) -> bool {
 }
 
 /// Ratio of the crossings of fixed cells to those of co-moving ones from which a small
-/// dilute box takes co-moving cells at a synchronisation point ([`Engine::choose_grid`]).
+/// dilute box takes co-moving cells at a synchronisation point (`Engine::choose_grid`).
 const GRID_COMOVING_FROM: f64 = 1.25;
 
 /// The ratio below which it takes fixed cells again.
@@ -75,7 +75,7 @@ pub enum CellFrame {
     /// Co-moving cells for boxes of [`COMOVING_FROM_CELLS`] cells of a quarter of the mean
     /// free path and more, fixed ones below; small dilute boxes choose again at every
     /// synchronisation point by the crossings each grid would count
-    /// ([`Engine::choose_grid`]).
+    /// (`Engine::choose_grid`).
     Auto,
     /// Cells fixed in the box.
     Lab,
