@@ -303,7 +303,8 @@ impl Store {
 
     /// The job with this id, if any.
     pub fn job(&self, id: JobId) -> Result<Option<JobRow>> {
-        let sql = format!("SELECT {} FROM {JOBS} WHERE id = ?1", self.job_columns());
+        let version = self.results_version_column();
+        let sql = format!("SELECT {JOB_COLUMNS}, {version} FROM {JOBS} WHERE id = ?1");
         let row = self
             .conn
             .prepare_cached(&sql)?
@@ -314,7 +315,8 @@ impl Store {
 
     /// The job with this scene hash, if any.
     pub fn job_by_hash(&self, hash: &str) -> Result<Option<JobRow>> {
-        let sql = format!("SELECT {} FROM {JOBS} WHERE hash = ?1", self.job_columns());
+        let version = self.results_version_column();
+        let sql = format!("SELECT {JOB_COLUMNS}, {version} FROM {JOBS} WHERE hash = ?1");
         let row = self
             .conn
             .prepare_cached(&sql)?
@@ -327,26 +329,24 @@ impl Store {
     /// [`StoreError::UnknownSweep`].
     pub fn jobs(&self, sweep: Option<&str>) -> Result<Vec<JobRow>> {
         let sweep = resolve_sweep(&self.conn, sweep)?;
+        let version = self.results_version_column();
         let sql = format!(
-            "SELECT {} FROM {JOBS}
+            "SELECT {JOB_COLUMNS}, {version} FROM {JOBS}
              WHERE ?1 IS NULL OR id IN (SELECT job_id FROM {SWEEP_JOBS} WHERE sweep_id = ?1)
-             ORDER BY id",
-            self.job_columns()
+             ORDER BY id"
         );
         let mut stmt = self.conn.prepare_cached(&sql)?;
         let rows = stmt.query_map([sweep], job_row)?;
         Ok(rows.collect::<rusqlite::Result<_>>()?)
     }
 
-    /// The columns of a [`JobRow`], as [`job_row`] reads them: a store of schema 1 (read as
-    /// it is) has no `results_version`.
-    fn job_columns(&self) -> &'static str {
+    /// The column of [`JobRow::results_version`], after [`JOB_COLUMNS`]: a store of schema 1
+    /// (read as it is) has none.
+    fn results_version_column(&self) -> &'static str {
         if self.version >= 2 {
-            "id, hash, scene, state, attempts, last_error, worker, heartbeat, progress, wall_s, \
-             created_at, started_at, finished_at, results_version"
+            "results_version"
         } else {
-            "id, hash, scene, state, attempts, last_error, worker, heartbeat, progress, wall_s, \
-             created_at, started_at, finished_at, NULL"
+            "NULL"
         }
     }
 
@@ -389,6 +389,10 @@ impl Store {
         Ok(ids)
     }
 }
+
+/// The columns of a [`JobRow`] but its `results_version`, as [`job_row`] reads them.
+const JOB_COLUMNS: &str = "id, hash, scene, state, attempts, last_error, worker, heartbeat, \
+                           progress, wall_s, created_at, started_at, finished_at";
 
 fn job_row(r: &Row<'_>) -> rusqlite::Result<JobRow> {
     Ok(JobRow {

@@ -173,7 +173,7 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode> {
         }
     }
     std::io::stdout().write_all(out.as_bytes())?;
-    if let Some(note) = outcome::version_note(&jobs.iter().collect::<Vec<_>>()) {
+    if let Some(note) = outcome::version_note(&jobs) {
         eprintln!("note: {note}");
     }
     Ok(ExitCode::SUCCESS)

@@ -126,13 +126,17 @@ pub fn steady_reason(payload: &str) -> Option<String> {
 /// --redo-older` runs again (all of the store's, not only those of `jobs`), and newer ones,
 /// made by a later version of the program.
 /// `None` when every done job's results are of this version.
-pub fn version_note(jobs: &[&JobRow]) -> Option<String> {
-    let done = || jobs.iter().filter(|j| j.state == JobState::Done);
-    let count = |f: &dyn Fn(Option<u32>) -> bool| done().filter(|j| f(j.results_version)).count();
-    let unknown = count(&|v| v.is_none());
-    let older = count(&|v| v.is_some_and(|v| v < RESULTS_VERSION));
-    let newer = count(&|v| v.is_some_and(|v| v > RESULTS_VERSION));
-    let total = done().count();
+pub fn version_note<'a>(jobs: impl IntoIterator<Item = &'a JobRow>) -> Option<String> {
+    let done: Vec<Option<u32>> = jobs
+        .into_iter()
+        .filter(|j| j.state == JobState::Done)
+        .map(|j| j.results_version)
+        .collect();
+    let count = |f: fn(u32) -> bool| done.iter().filter(|v| v.is_some_and(f)).count();
+    let unknown = done.iter().filter(|v| v.is_none()).count();
+    let older = count(|v| v < RESULTS_VERSION);
+    let newer = count(|v| v > RESULTS_VERSION);
+    let total = done.len();
     let mut parts = Vec::new();
     if unknown + older > 0 {
         let of = match (older, unknown) {
@@ -225,11 +229,11 @@ mod tests {
         let v = RESULTS_VERSION;
         let current = row(JobState::Done, Some(v));
         let pending = row(JobState::Pending, None);
-        assert_eq!(version_note(&[&current, &pending]), None);
+        assert_eq!(version_note([&current, &pending]), None);
         // Versions start at 1, so there is an older one.
         let older = row(JobState::Done, Some(v - 1));
         let newer = row(JobState::Done, Some(v + 1));
-        let note = version_note(&[&current, &older, &newer, &pending]).unwrap();
+        let note = version_note([&current, &older, &newer, &pending]).unwrap();
         assert_eq!(
             note,
             format!(
@@ -239,7 +243,7 @@ mod tests {
             )
         );
         let unknown = row(JobState::Done, None);
-        let note = version_note(&[&older, &unknown]).unwrap();
+        let note = version_note([&older, &unknown]).unwrap();
         assert!(
             note.starts_with(
                 "2 of the 2 done jobs hold results of older estimators (1) or of no recorded \

@@ -551,7 +551,7 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
         ))
         .into());
     };
-    if let Some(note) = crate::outcome::version_note(&[&row]) {
+    if let Some(note) = crate::outcome::version_note([&row]) {
         eprintln!("note: {note}");
     }
     // The `run` record sits among the curves in the store, but is no curve.

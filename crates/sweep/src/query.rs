@@ -21,7 +21,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use granular_engine::Observable;
-use granular_store::{JobId, JobRow, JobState, Store};
+use granular_store::{JobId, JobState, Store};
 use serde_json::{json, Map, Value};
 
 use crate::args::{QueryArgs, QueryFormat};
@@ -322,7 +322,7 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
             None => same.push(p),
         }
     }
-    let shown: Vec<JobId> = runs
+    let shown: HashSet<JobId> = runs
         .iter()
         .flat_map(|r| r.2.iter().map(|p| p.job))
         .collect();
@@ -374,12 +374,10 @@ fn left_out(
     sweep: Option<&str>,
     filters: &[(String, Param)],
     mut repeats: Vec<JobId>,
-    shown: &[JobId],
+    shown: &HashSet<JobId>,
 ) -> Result<Option<String>> {
     let (mut failed, mut waiting) = (0u64, 0u64);
     let jobs = store.jobs(sweep)?;
-    let shown: HashSet<JobId> = shown.iter().copied().collect();
-    let behind: Vec<&JobRow> = jobs.iter().filter(|j| shown.contains(&j.id)).collect();
     for job in &jobs {
         let Ok(scene) = parse_stored(&job.scene) else {
             continue;
@@ -394,7 +392,7 @@ fn left_out(
         }
     }
     let mut parts = Vec::new();
-    if let Some(note) = outcome::version_note(&behind) {
+    if let Some(note) = outcome::version_note(jobs.iter().filter(|j| shown.contains(&j.id))) {
         parts.push(note);
     }
     if failed > 0 {

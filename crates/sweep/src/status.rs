@@ -137,7 +137,7 @@ pub fn run(args: &StatusArgs) -> Result<ExitCode> {
             most + 1
         ));
     }
-    if let Some(note) = outcome::version_note(&jobs.iter().collect::<Vec<_>>()) {
+    if let Some(note) = outcome::version_note(&jobs) {
         out.push_str(&format!("results: {note}\n"));
     }
     out.push_str(&throughput(&jobs, &gone));
