@@ -69,7 +69,7 @@ pub struct RunArgs {
     pub db: DbArgs,
     /// Jobs run at once, each on its own thread [default: the number of cores].
     #[arg(long, value_name = "K", allow_negative_numbers = true)]
-    pub workers: Option<usize>,
+    pub workers: Option<i64>,
     /// Wall seconds between checkpoints of a running job (taken at the engine's next
     /// synchronisation point); 0 checkpoints at every one, inf never (but at Ctrl-C).
     #[arg(
@@ -97,7 +97,7 @@ pub struct RunArgs {
         default_value_t = 3,
         allow_negative_numbers = true
     )]
-    pub max_attempts: u32,
+    pub max_attempts: i64,
     /// First put back every done job whose results were made by older estimators than this
     /// program's, or by estimators of no recorded version (`sweep status` counts them): their
     /// results are deleted and they run again, from the start, with the other jobs left.
@@ -210,7 +210,7 @@ pub struct DemoArgs {
         default_value_t = 2,
         allow_negative_numbers = true
     )]
-    pub workers: usize,
+    pub workers: i64,
     #[command(flatten)]
     pub db: DbArgs,
 }
@@ -223,7 +223,8 @@ pub struct BenchArgs {
     #[arg(long, default_value = "all")]
     pub scene: String,
     /// Particle counts, comma-separated.
-    #[arg(long, value_delimiter = ',', default_values_t = [1000usize, 8000, 64000], allow_negative_numbers = true)]
+    #[arg(long, value_delimiter = ',', default_values_t = [1000usize, 8000, 64000],
+          allow_negative_numbers = true, value_parser = whole)]
     pub n: Vec<usize>,
     /// Collisions per particle run before timing starts.
     #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
@@ -234,11 +235,11 @@ pub struct BenchArgs {
     /// Timed rounds of every scene and N, taken in turn (one round of each, then the next):
     /// the figures are their medians, so a noisy spell of the machine spoils one round, not the
     /// figure.
-    #[arg(long, default_value_t = 5, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = whole)]
     pub rounds: usize,
     /// Seed of the initial states (at most 2^53).
     #[arg(long, default_value_t = 1, allow_negative_numbers = true,
-          value_parser = clap::value_parser!(u64).range(..=crate::scene::MAX_SEED))]
+          value_parser = seed)]
     pub seed: u64,
     /// Neighbour grid under shear: auto (co-moving cells for large boxes), lab (cells fixed
     /// in the box) or comoving (cells moving with the mean flow).
@@ -250,7 +251,7 @@ pub struct BenchArgs {
 #[derive(Debug, Args)]
 pub struct SimArgs {
     /// Number of spheres N (≥ 2).
-    #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1000, allow_negative_numbers = true, value_parser = whole)]
     pub n: usize,
     /// Volume fraction φ, in [1e-6, 0.74), and no denser than the initial lattice of N spheres holds.
     #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
@@ -271,12 +272,13 @@ pub struct SimArgs {
     /// Run length in collisions per particle (2 × collisions / N).
     #[arg(long, default_value_t = 2000.0, allow_negative_numbers = true)]
     pub collisions: f64,
-    /// Collisions per particle discarded as transient before statistics are taken.
-    #[arg(long, default_value_t = 500.0, allow_negative_numbers = true)]
-    pub discard: f64,
+    /// Collisions per particle discarded as transient before statistics are taken [default:
+    /// a quarter of --collisions, 500 at its default].
+    #[arg(long, allow_negative_numbers = true)]
+    pub discard: Option<f64>,
     /// Seed of the random initial state (at most 2^53).
     #[arg(long, default_value_t = 1, allow_negative_numbers = true,
-          value_parser = clap::value_parser!(u64).range(..=crate::scene::MAX_SEED))]
+          value_parser = seed)]
     pub seed: u64,
     /// Reduced moment of inertia 4I/(m d²), in (0, 2/3]; 0.4 is a solid sphere.
     #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]
@@ -303,10 +305,10 @@ pub struct SimArgs {
     #[arg(long, default_value = "profile", value_parser = ["profile", "cells"])]
     pub vdf_reference: String,
     /// Statistics cells per side (Fig. 2 PDFs and the Eq. 17 means).
-    #[arg(long, default_value_t = 8, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 8, allow_negative_numbers = true, value_parser = whole)]
     pub stat_cells: usize,
     /// Bins of the y-profiles (Fig. 3).
-    #[arg(long, default_value_t = 15, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 15, allow_negative_numbers = true, value_parser = whole)]
     pub profile_bins: usize,
     /// Largest pair distance of g(r) and the velocity correlations, diameters (beyond half
     /// the box, L/2, taken as L/2).
@@ -316,6 +318,21 @@ pub struct SimArgs {
     /// shell starts at contact).
     #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
     pub gr_dr: f64,
+}
+
+/// Parses a count: a whole number ≥ 0 (clap's own parser says "invalid digit found in string"
+/// of `-1` and of `2.5`).
+fn whole(s: &str) -> Result<usize, String> {
+    s.parse::<usize>()
+        .map_err(|_| format!("expected a whole number ≥ 0, got {s}"))
+}
+
+/// Parses a seed: a whole number from 0 to 2^53 (every seed a JSON number holds exactly).
+fn seed(s: &str) -> Result<u64, String> {
+    match s.parse::<u64>() {
+        Ok(v) if v <= crate::scene::MAX_SEED => Ok(v),
+        _ => Err(format!("expected a whole number from 0 to 2^53, got {s}")),
+    }
 }
 
 /// Parses μ: a number or `inf` ([`is_infinity_word`]); a number too large for a float is

@@ -466,8 +466,15 @@ impl Output<'_> {
     fn columns(&self) -> Vec<String> {
         let mut c: Vec<String> = self.keys.to_vec();
         c.push(self.by.to_string());
+        // The diagnostic `steady` asked for as the statistic is named `mean` (as in JSON), so
+        // that it does not share its name with the flag column.
+        let stat = if self.stat == "steady" {
+            "mean"
+        } else {
+            self.stat
+        };
         for name in [
-            self.stat,
+            stat,
             "stderr",
             "scatter",
             "replicas",

@@ -67,7 +67,7 @@ pub fn scene_of(a: &SimArgs) -> Result<Scene, UsageError> {
         shear: a.shear,
         inertia: a.inertia,
         collisions: a.collisions,
-        discard: a.discard,
+        discard: a.discard.unwrap_or(a.collisions / 4.0),
         seed: a.seed,
         tc: a.tc,
         cell_size: a.cell_size,

@@ -126,10 +126,7 @@ mod run_flags {
         let cases: &[(&[&str], &str)] = &[
             (&["--workers", "0"], "error: --workers: expected 1 to 1024, got 0\n"),
             (&["--workers", "100000"], "error: --workers: expected 1 to 1024, got 100000\n"),
-            (
-                &["--workers", "-1"],
-                "error: invalid value '-1' for '--workers <K>': invalid digit found in string\n",
-            ),
+            (&["--workers", "-1"], "error: --workers: expected 1 to 1024, got -1\n"),
             (
                 &["--workers", "abc"],
                 "error: invalid value 'abc' for '--workers <K>': invalid digit found in string\n",
@@ -145,7 +142,8 @@ mod run_flags {
             ),
             (&["--checkpoint-every=-1"], "error: --checkpoint-every: expected a number of seconds ≥ 0 (or inf), got -1\n"),
             (&["--checkpoint-every", "nan"], "error: --checkpoint-every: expected a number of seconds ≥ 0 (or inf), got NaN\n"),
-            (&["--max-attempts", "0"], "error: --max-attempts: expected at least 1, got 0\n"),
+            (&["--max-attempts", "0"], "error: --max-attempts: expected 1 to 4294967295, got 0\n"),
+            (&["--max-attempts", "-1"], "error: --max-attempts: expected 1 to 4294967295, got -1\n"),
         ];
         for (flags, want) in cases {
             let mut args = vec!["run"];
@@ -354,6 +352,13 @@ mod refused {
         let rows: Vec<&str> = steady.stdout.lines().collect();
         assert_eq!(rows.len(), 2, "{steady}");
         assert!(rows[1].starts_with("0.1,"), "{steady}");
+        // Its column is `mean`, so that no two columns share a name (pandas would rename one).
+        let header: Vec<&str> = rows[0].split(',').collect();
+        assert_eq!(header[..2], ["mu", "mean"], "{steady}");
+        let mut names = header.clone();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), header.len(), "{steady}");
     }
 }
 

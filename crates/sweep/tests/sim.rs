@@ -159,6 +159,17 @@ fn bad_flags_name_the_flag_and_exit_2() {
         (vec!["--mu", "1e999"], "--mu"),
         (vec!["--observables", "foo"], "--observables"),
         (vec!["--target", "lambda"], "--target"),
+        (vec!["--n", "-5"], "expected a whole number ≥ 0, got -5"),
+        (
+            vec!["--stat-cells", "2.5"],
+            "expected a whole number ≥ 0, got 2.5",
+        ),
+        (
+            vec!["--seed", "-1"],
+            "expected a whole number from 0 to 2^53, got -1",
+        ),
+        // A discard given is checked against the run length; left out, it is a quarter of it.
+        (vec!["--collisions", "20", "--discard", "30"], "--discard"),
     ] {
         let (code, out, err) = sim(&args);
         assert_eq!(code, 2, "{args:?}: {err}");
@@ -185,6 +196,13 @@ fn every_scene_field_has_a_flag_whose_default_is_the_engines() {
     engine.observables = granular_engine::Observable::DEFAULT.to_vec();
     let engine = serde_json::to_value(&engine).unwrap();
     assert_eq!(ran, engine);
+    // Without --discard, a quarter of the run is discarded, whatever its length.
+    for (collisions, discard) in [("20", 5.0), ("2000", 500.0)] {
+        let (code, out, err) = sim(&["--n", "100", "--collisions", collisions]);
+        assert_eq!(code, 0, "{err}");
+        let scene: Value = serde_json::from_str::<Value>(&out).unwrap()["scene"].clone();
+        assert_eq!(scene["discard"].as_f64(), Some(discard), "{collisions}");
+    }
     for (flag, field, value) in [
         ("--profile-bins", "profile_bins", "7"),
         ("--gr-rmax", "gr_rmax", "3"),

@@ -57,11 +57,12 @@ pub struct Settings {
 impl Settings {
     fn from_args(a: &RunArgs) -> Result<Settings, UsageError> {
         let workers = match a.workers {
-            Some(k) if !(1..=MAX_WORKERS).contains(&k) => {
-                let msg = format!("expected 1 to {MAX_WORKERS}, got {k}");
-                return Err(UsageError::flag("workers", msg));
-            }
-            Some(k) => k,
+            Some(k) => usize::try_from(k)
+                .ok()
+                .filter(|k| (1..=MAX_WORKERS).contains(k))
+                .ok_or_else(|| {
+                    UsageError::flag("workers", format!("expected 1 to {MAX_WORKERS}, got {k}"))
+                })?,
             None => std::thread::available_parallelism().map_or(1, |n| n.get()),
         };
         let every = a.checkpoint_every;
@@ -77,18 +78,19 @@ impl Settings {
             );
             return Err(UsageError::flag("stale-after", msg));
         }
-        if a.max_attempts == 0 {
-            return Err(UsageError::flag(
-                "max-attempts",
-                "expected at least 1, got 0",
-            ));
-        }
+        let max_attempts = u32::try_from(a.max_attempts)
+            .ok()
+            .filter(|&n| n >= 1)
+            .ok_or_else(|| {
+                let msg = format!("expected 1 to {}, got {}", u32::MAX, a.max_attempts);
+                UsageError::flag("max-attempts", msg)
+            })?;
         Ok(Settings {
             workers,
             // Beyond what a `Duration` holds (~5.8e11 years): never.
             checkpoint_every: Duration::try_from_secs_f64(every).unwrap_or(Duration::MAX),
             stale_after: a.stale_after,
-            max_attempts: a.max_attempts,
+            max_attempts,
         })
     }
 }
