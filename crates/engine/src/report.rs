@@ -98,12 +98,7 @@ impl Engine {
                 Some(_) => None,
             }
         };
-        let (e, p) = self.energy_momentum();
-        let speed_sum: f64 = self
-            .kin
-            .iter()
-            .map(|k| norm2(self.peculiar(k)).sqrt())
-            .sum();
+        let (energy_drift, momentum_drift) = self.conservation();
         Report {
             collisions_per_particle: self.collisions_per_particle(),
             collisions: self.counters.collisions,
@@ -117,9 +112,26 @@ impl Engine {
             stats,
             curves,
             stopped_by_target: self.stopped_by_target,
-            energy_drift: (e - self.e0) / self.e0,
-            momentum_drift: norm2(sub(p, self.p0)).sqrt() / speed_sum,
+            energy_drift,
+            momentum_drift,
         }
+    }
+
+    /// The conservation checks now, as [`Report::energy_drift`] and
+    /// [`Report::momentum_drift`] give them: the relative change of the kinetic energy since
+    /// the start, and the change of the total peculiar momentum over the sum of the peculiar
+    /// speeds. At every synchronisation point they make the drift against run time.
+    pub fn conservation(&self) -> (f64, f64) {
+        let (e, p) = self.energy_momentum();
+        let speed_sum: f64 = self
+            .kin
+            .iter()
+            .map(|k| norm2(self.peculiar(k)).sqrt())
+            .sum();
+        (
+            (e - self.e0) / self.e0,
+            norm2(sub(p, self.p0)).sqrt() / speed_sum,
+        )
     }
 
     /// The estimate of one observable so far (NaN when it is not measured or no batch is

@@ -56,27 +56,38 @@ pub fn scalars(report: &Report, wall_s: f64) -> Vec<Scalar> {
     out
 }
 
+/// The conservation checks written in the series beside the observables, at every
+/// synchronisation point (no error bar): their drift against run time.
+pub const CONSERVATION: &[&str] = &["energy_drift", "momentum_drift"];
+
 /// The series rows of one point of the run: each scalar observable's running estimate, as
-/// in [`Report::stats`] but without computing the rest of the report.
+/// in [`Report::stats`] but without computing the rest of the report, then the
+/// [`CONSERVATION`] checks.
 pub fn series(engine: &Engine, idx: u32, wall_s: f64) -> Vec<SeriesPoint> {
     let cpp = engine.collisions_per_particle();
-    engine
+    let row = |name: String, mean: f64, stderr: f64| SeriesPoint {
+        name,
+        idx,
+        collisions_per_particle: cpp,
+        wall_s,
+        mean,
+        stderr,
+    };
+    let mut out: Vec<SeriesPoint> = engine
         .scene()
         .observable_set()
         .iter()
         .filter(|o| !o.is_curve())
         .map(|o| {
             let est = engine.estimate(o);
-            SeriesPoint {
-                name: o.name(),
-                idx,
-                collisions_per_particle: cpp,
-                wall_s,
-                mean: est.mean,
-                stderr: est.stderr,
-            }
+            row(o.name(), est.mean, est.stderr)
         })
-        .collect()
+        .collect();
+    let (energy, momentum) = engine.conservation();
+    for (name, value) in CONSERVATION.iter().zip([energy, momentum]) {
+        out.push(row(name.to_string(), value, f64::NAN));
+    }
+    out
 }
 
 /// The engine's curves, then the `run` curve.
@@ -192,13 +203,20 @@ mod tests {
             .iter()
             .all(|x| x.wall_s == 1.5 && x.collisions_per_particle == 300.0));
         let rows = series(&engine, 3, 1.5);
-        assert_eq!(rows.len(), report.stats.len());
+        assert_eq!(rows.len(), report.stats.len() + CONSERVATION.len());
         for (row, (name, est)) in rows.iter().zip(&report.stats) {
             assert_eq!((&row.name, row.idx), (name, 3));
             assert_eq!(
                 (row.mean.to_bits(), row.stderr.to_bits()),
                 (est.mean.to_bits(), est.stderr.to_bits())
             );
+        }
+        let tail = &rows[report.stats.len()..];
+        let drifts = [report.energy_drift, report.momentum_drift];
+        for ((row, name), value) in tail.iter().zip(CONSERVATION).zip(drifts) {
+            assert_eq!((row.name.as_str(), row.idx), (*name, 3));
+            assert_eq!(row.mean.to_bits(), value.to_bits());
+            assert!(row.stderr.is_nan());
         }
         let all = curves(&report);
         assert_eq!(all.len(), report.curves.len() + 1);

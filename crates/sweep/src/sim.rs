@@ -112,6 +112,7 @@ pub fn run(a: &SimArgs) -> Result<()> {
             "collisions_per_particle": r.collisions_per_particle,
             "wall_s": start.elapsed().as_secs_f64(),
             "stats": stats_json(&r),
+            "conservation": conservation_json(&r),
         }));
     }
     let wall = start.elapsed().as_secs_f64();
@@ -144,6 +145,11 @@ pub fn report_json(scene: &Scene, r: &Report, wall_s: f64) -> Value {
         },
         "stats": stats,
         "curves": r.curves,
-        "conservation": {"energy_drift": r.energy_drift, "momentum_drift": r.momentum_drift},
+        "conservation": conservation_json(r),
     })
+}
+
+/// The conservation checks of a report.
+fn conservation_json(r: &Report) -> Value {
+    json!({"energy_drift": r.energy_drift, "momentum_drift": r.momentum_drift})
 }

@@ -86,12 +86,12 @@ mod end_to_end {
                 (job.state, job.attempts, job.progress),
                 (JobState::Done, 1, 400.0)
             );
-            // One series row per observable per synchronisation point (100, 200, 300) and
-            // one at the end.
+            // One series row per observable and conservation check per synchronisation point
+            // (100, 200, 300) and one at the end.
             let series = store.series(job.id).unwrap();
             let points: BTreeSet<(String, u32)> =
                 series.iter().map(|p| (p.name.clone(), p.idx)).collect();
-            let want: BTreeSet<(String, u32)> = ["T", "lambda"]
+            let want: BTreeSet<(String, u32)> = ["T", "lambda", "energy_drift", "momentum_drift"]
                 .iter()
                 .flat_map(|n| (0..4).map(move |i| (n.to_string(), i)))
                 .collect();

@@ -219,3 +219,61 @@ fn every_scene_field_has_a_flag_whose_default_is_the_engines() {
         );
     }
 }
+
+/// The energy drift against run time (the series' `conservation`): without shear, an elastic
+/// gas of smooth spheres keeps its kinetic energy to rounding at every synchronisation point,
+/// and an inelastic one only ever loses energy, so its drift falls at every point (towards
+/// about −1/2 for smooth spheres, whose spins keep what they start with, about half). The
+/// total momentum is conserved by every collision, dissipative or not.
+#[test]
+fn the_series_give_the_energy_and_momentum_drift_against_run_time() {
+    let base = [
+        "--n",
+        "200",
+        "--phi",
+        "0.05",
+        "--shear",
+        "0",
+        "--collisions",
+        "400",
+        "--seed",
+        "3",
+    ];
+    let drifts = |extra: &[&str]| -> Vec<(f64, f64)> {
+        let args: Vec<&str> = base.iter().chain(extra).copied().collect();
+        let (code, out, err) = sim(&args);
+        assert_eq!(code, 0, "{err}");
+        let v: Value = serde_json::from_str(&out).unwrap();
+        let pair = |c: &Value| {
+            (
+                c["energy_drift"].as_f64().unwrap(),
+                c["momentum_drift"].as_f64().unwrap(),
+            )
+        };
+        // One point every 100 collisions per particle before the end, then the end's report.
+        let mut points: Vec<(f64, f64)> = v["series"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| pair(&p["conservation"]))
+            .collect();
+        assert_eq!(points.len(), 3, "{out}");
+        points.push(pair(&v["conservation"]));
+        points
+    };
+    for (energy, momentum) in drifts(&["--e", "1", "--beta0", "-1"]) {
+        assert!(energy.abs() < 1e-12, "elastic energy drift {energy}");
+        assert!(momentum < 1e-12, "momentum drift {momentum}");
+    }
+    let cooling = drifts(&["--e", "0.99", "--beta0", "-1"]);
+    let mut last = 0.0;
+    for &(energy, momentum) in &cooling {
+        assert!(
+            energy < last && energy > -1.0,
+            "energy drift {energy} after {last}"
+        );
+        assert!(momentum < 1e-12, "momentum drift {momentum}");
+        last = energy;
+    }
+    assert!(last < -0.3, "the gas lost only {last} of its energy");
+}
