@@ -33,17 +33,40 @@ fn tiny_friction_is_nearly_smooth() {
     assert!(sliding > 0.99, "sliding fraction {sliding}");
 }
 
-/// e = 1 and β0 = 1 (μ = ∞) under shear dissipates nothing: T grows without bound, and the
-/// run is flagged not steady while its dimensionless statistics stay finite.
+/// e = 1 with β0 = ±1 under shear dissipates nothing: T grows without bound, and the run is
+/// flagged not steady, with that reason, while its dimensionless statistics stay right. For
+/// perfectly rough spheres (β0 = 1, μ = ∞) the collisions conserve energy and share it
+/// equally between translations and spins, θ = T, so θ/(θ + T) = 1/2 (Eq. 15 at β = 1);
+/// smooth spheres (β0 = −1, or μ = 0 exactly at any β0) keep their spins, and θ is not
+/// measured.
 #[test]
 fn conservative_sheared_gas_is_flagged_not_steady() {
-    let mut s = scene(300, 0.01, 1.0, 1.0, f64::INFINITY, 1.0);
-    s.collisions = 600.0;
-    let (_, r) = run(&s);
-    assert!(!r.steady);
-    assert!(all_finite(&r));
-    let ratio = stat(&r, "ratio").mean;
-    assert!(ratio > 0.0 && ratio < 1.0);
+    for (beta0, mu) in [(1.0, f64::INFINITY), (-1.0, f64::INFINITY), (1.0, 0.0)] {
+        let mut s = scene(300, 0.01, 1.0, beta0, mu, 1.0);
+        s.collisions = 600.0;
+        let (_, r) = run(&s);
+        assert!(!r.steady, "β0 = {beta0}, μ = {mu}");
+        let reason = r.steady_reason.as_deref().unwrap_or("");
+        assert!(reason.contains("grows without bound"), "reason: {reason}");
+        let t = stat(&r, "T").mean;
+        assert!(
+            t.is_finite() && t > 100.0,
+            "β0 = {beta0}, μ = {mu}: T = {t}"
+        );
+        let lambda = stat(&r, "lambda").mean;
+        assert!(lambda > 0.0 && lambda < 1.0, "Λ = {lambda}");
+        let ratio = stat(&r, "ratio");
+        if beta0 == 1.0 && mu == f64::INFINITY {
+            assert!(
+                (ratio.mean - 0.5).abs() < 3.0 * ratio.stderr + 0.01,
+                "θ/(θ+T) = {} ± {}, against 1/2",
+                ratio.mean,
+                ratio.stderr
+            );
+        } else {
+            assert!(ratio.mean.is_nan(), "smooth spheres' ratio {}", ratio.mean);
+        }
+    }
 }
 
 /// Without shear a dissipative gas cools for ever (Haff's law): however slowly its
