@@ -91,7 +91,7 @@ impl Engine {
             Some("no shear to feed a dissipative gas: it cools without a steady state".to_string())
         } else {
             match drift_z {
-                None => Some("too few samples after the transient to test for drift".to_string()),
+                None => Some(self.too_few_samples()),
                 Some(z) if z.is_nan() || z.abs() > DRIFT_Z_MAX => Some(format!(
                     "the second half differs from the first by {z:.1} standard errors"
                 )),
@@ -115,6 +115,26 @@ impl Engine {
             energy_drift,
             momentum_drift,
         }
+    }
+
+    /// Why a run has too few samples to test for drift: how many it kept, and, when they
+    /// are far fewer than its collisions per particle (a gas takes about one sample per
+    /// mean free time, so one per collision per particle), that its clock hardly moved
+    /// while the spheres collided, the mark of an inelastic collapse.
+    fn too_few_samples(&self) -> String {
+        let kept = (self.collisions_per_particle() - self.scene.discard).max(0.0);
+        let samples = self.blocks.samples();
+        let mut reason = format!(
+            "too few samples after the transient to test for drift ({samples} over {kept:.0} \
+             collisions per particle)"
+        );
+        if (samples as f64) * 10.0 < kept {
+            reason.push_str(
+                ": the clock hardly moved while the spheres collided, an inelastic collapse? \
+                 (the TC model, tc > 0, prevents it)",
+            );
+        }
+        reason
     }
 
     /// The conservation checks now, as [`Report::energy_drift`] and

@@ -22,6 +22,27 @@ fn strongly_inelastic_dense_gas_runs_through_collapse() {
     assert!(min_pair_distance(&e) > 1.0 - 1e-6);
 }
 
+/// The same gas without the TC model collapses (McNamara & Young): collisions come ever
+/// faster among a few spheres while the clock hardly moves, so the run reaches its length
+/// with almost no samples. It is flagged not steady, and the reason names the collapse and
+/// the remedy.
+#[test]
+fn inelastic_collapse_without_the_tc_model_is_named() {
+    let mut s = scene(300, 0.3, 0.05, 0.0, 0.5, 1.0);
+    s.collisions = 300.0;
+    s.discard = 100.0;
+    s.tc = 0.0;
+    s.seed = 1;
+    let (_, r) = run(&s);
+    assert!(!r.steady);
+    let reason = r.steady_reason.as_deref().unwrap_or("");
+    assert!(
+        reason.contains("inelastic collapse") && reason.contains("tc > 0"),
+        "reason: {reason}"
+    );
+    assert_eq!(r.counters.tc_collisions, 0);
+}
+
 /// Nearly frictionless (μ = 1e-6): almost every collision slides, spins barely change.
 #[test]
 fn tiny_friction_is_nearly_smooth() {
