@@ -1586,6 +1586,52 @@ mod tests {
         }
     }
 
+    /// The steady state forgets the initial state: a gas started 900 times hotter than the
+    /// scene's initial temperature, which cools onto the steady state, and one started at
+    /// it, which heats onto it, give the same T, θ and Λ within their errors.
+    #[test]
+    fn the_steady_state_does_not_depend_on_the_initial_temperature() {
+        let mut s = Scene::new(250, 0.01, 0.7, 0.0, f64::INFINITY);
+        s.collisions = 1000.0;
+        s.discard = 300.0;
+        s.seed = 4;
+        let run = |factor: f64| {
+            let mut e = Engine::new(&s).unwrap();
+            // The velocities about the imposed flow and the spins scaled at t = 0.
+            for i in 0..e.kin.len() {
+                let c = e.peculiar(&e.kin[i]);
+                let u = e.kin[i].v[0] - c[0];
+                e.kin[i].v = [u + factor * c[0], factor * c[1], factor * c[2]];
+                e.spin[i] = scale(factor, e.spin[i]);
+            }
+            e.rebuild();
+            let t0 = e.sample(false)[e.lay.t];
+            e.run().unwrap();
+            (t0, e.report())
+        };
+        let (cold_t0, cold) = run(1.0);
+        let (hot_t0, hot) = run(30.0);
+        let steady_t = cold.stats.iter().find(|(n, _)| n == "T").unwrap().1.mean;
+        // One starts below the steady temperature, the other above it.
+        assert!(
+            cold_t0 < 0.5 * steady_t && hot_t0 > 2.0 * steady_t,
+            "{cold_t0} {hot_t0} {steady_t}"
+        );
+        for name in ["T", "theta", "lambda"] {
+            let pick = |r: &crate::Report| r.stats.iter().find(|(n, _)| n == name).unwrap().1;
+            let (a, b) = (pick(&cold), pick(&hot));
+            let sigma = (a.stderr.powi(2) + b.stderr.powi(2)).sqrt();
+            assert!(
+                (a.mean - b.mean).abs() < 4.0 * sigma,
+                "{name}: {} ± {} from T0 = {cold_t0}, {} ± {} from T0 = {hot_t0}",
+                a.mean,
+                a.stderr,
+                b.mean,
+                b.stderr
+            );
+        }
+    }
+
     /// The automatic cell width: a quarter of the mean free path at φ = 0.01 (to the bit:
     /// the paper's runs keep their grid), the mean occupancy of those cells below it, the
     /// diameter above.
