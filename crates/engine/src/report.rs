@@ -4,7 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::counters::Counters;
 use crate::observables::{self, Curves, Observable};
-use crate::sim::Engine;
+use crate::sim::{enskog_collision_frequency, Engine};
 use crate::stats::Estimate;
 use crate::vec3::{norm2, sub};
 
@@ -117,10 +117,11 @@ impl Engine {
         }
     }
 
-    /// Why a run has too few samples to test for drift: how many it kept, and, when they
-    /// are far fewer than its collisions per particle (a gas takes about one sample per
-    /// mean free time, so one per collision per particle), that its clock hardly moved
-    /// while the spheres collided, the mark of an inelastic collapse.
+    /// Why a run has too few samples to test for drift: how many it kept, and, when its
+    /// spheres collided far more often than a gas at its present temperature would in the
+    /// time the run took (ten times the Enskog collision frequency at that temperature, over
+    /// the whole run: a gas heating towards it collides less), that its clock hardly moved
+    /// while they collided, the mark of an inelastic collapse.
     fn too_few_samples(&self) -> String {
         let kept = (self.collisions_per_particle() - self.scene.discard).max(0.0);
         let samples = self.blocks.samples();
@@ -128,11 +129,15 @@ impl Engine {
             "too few samples after the transient to test for drift ({samples} over {kept:.0} \
              collisions per particle)"
         );
-        if (samples as f64) * 10.0 < kept {
-            reason.push_str(
-                ": the clock hardly moved while the spheres collided, an inelastic collapse? \
-                 (the TC model, tc > 0, prevents it)",
-            );
+        let temperature = self.sample(false)[self.lay.t];
+        let expected = enskog_collision_frequency(self.scene.phi, temperature) * self.time();
+        if self.collisions_per_particle() > 10.0 * expected {
+            reason.push_str(&format!(
+                ": the clock hardly moved while the spheres collided ({:.0} collisions per \
+                 particle where the gas at its temperature would make {expected:.2}), an \
+                 inelastic collapse? (the TC model, tc > 0, prevents it)",
+                self.collisions_per_particle()
+            ));
         }
         reason
     }

@@ -41,6 +41,17 @@ fn inelastic_collapse_without_the_tc_model_is_named() {
         "reason: {reason}"
     );
     assert_eq!(r.counters.tc_collisions, 0);
+    // A healthy run too short for the test (it heats from T0 = 1 and samples sparsely until
+    // its first synchronisation point) is told only that it has too few samples.
+    let mut short = scene(200, 0.01, 0.9, 0.0, f64::INFINITY, 1.0);
+    short.collisions = 60.0;
+    short.discard = 15.0;
+    let (_, r) = run(&short);
+    let reason = r.steady_reason.as_deref().unwrap_or("");
+    assert!(
+        reason.contains("too few samples") && !reason.contains("collapse"),
+        "reason: {reason}"
+    );
 }
 
 /// Nearly frictionless (μ = 1e-6): almost every collision slides, spins barely change.
@@ -67,6 +78,7 @@ fn conservative_sheared_gas_is_flagged_not_steady() {
         s.collisions = 600.0;
         let (_, r) = run(&s);
         assert!(!r.steady, "β0 = {beta0}, μ = {mu}");
+        assert!(r.energy_drift.is_finite() && r.momentum_drift.is_finite());
         let reason = r.steady_reason.as_deref().unwrap_or("");
         assert!(reason.contains("grows without bound"), "reason: {reason}");
         let t = stat(&r, "T").mean;

@@ -34,7 +34,7 @@ pub struct Scalar {
 /// One point of a statistic against run time (`series` row).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SeriesPoint {
-    /// Observable name.
+    /// Observable name, or a conservation check (`energy_drift`, `momentum_drift`).
     pub name: String,
     /// Position in the series, from 0.
     pub idx: u32,

@@ -68,7 +68,7 @@ pub struct RunArgs {
     #[command(flatten)]
     pub db: DbArgs,
     /// Jobs run at once, each on its own thread [default: the number of cores].
-    #[arg(long, value_name = "K", allow_negative_numbers = true)]
+    #[arg(long, value_name = "K", allow_negative_numbers = true, value_parser = integer)]
     pub workers: Option<i64>,
     /// Wall seconds between checkpoints of a running job (taken at the engine's next
     /// synchronisation point); 0 checkpoints at every one, inf never (but at Ctrl-C).
@@ -95,7 +95,8 @@ pub struct RunArgs {
         long,
         value_name = "N",
         default_value_t = 3,
-        allow_negative_numbers = true
+        allow_negative_numbers = true,
+        value_parser = integer
     )]
     pub max_attempts: i64,
     /// First put back every done job whose results were made by older estimators than this
@@ -208,7 +209,8 @@ pub struct DemoArgs {
         long,
         value_name = "K",
         default_value_t = 2,
-        allow_negative_numbers = true
+        allow_negative_numbers = true,
+        value_parser = integer
     )]
     pub workers: i64,
     #[command(flatten)]
@@ -320,11 +322,28 @@ pub struct SimArgs {
     pub gr_dr: f64,
 }
 
-/// Parses a count: a whole number ≥ 0 (clap's own parser says "invalid digit found in string"
-/// of `-1` and of `2.5`).
+/// Parses a count, a whole number (clap's own parser says "invalid digit found in string" of
+/// `-1` and of `2.5`). Its range is the flag's, checked where the flag is used.
 fn whole(s: &str) -> Result<usize, String> {
-    s.parse::<usize>()
-        .map_err(|_| format!("expected a whole number ≥ 0, got {s}"))
+    s.parse::<usize>().map_err(|_| {
+        if s.parse::<u128>().is_ok() {
+            format!("expected a whole number of at most {}, got {s}", usize::MAX)
+        } else {
+            format!("expected a whole number, got {s}")
+        }
+    })
+}
+
+/// Parses a whole number that may be negative, for flags whose range is checked where they
+/// are used (so that `-1` and `0` get the same message).
+fn integer(s: &str) -> Result<i64, String> {
+    s.parse::<i64>().map_err(|_| {
+        if s.parse::<i128>().is_ok() {
+            format!("expected a whole number of at most {}, got {s}", i64::MAX)
+        } else {
+            format!("expected a whole number, got {s}")
+        }
+    })
 }
 
 /// Parses a seed: a whole number from 0 to 2^53 (every seed a JSON number holds exactly).

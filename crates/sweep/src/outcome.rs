@@ -1,6 +1,6 @@
 //! What a job writes to the store, from the engine's [`Report`]: one scalar per scalar
-//! observable, the diagnostic scalars, one series row per scalar observable per
-//! synchronisation point, the engine's curves (VDFs, profiles, g(r), … as JSON), and the
+//! observable, the diagnostic scalars, one series row per scalar observable and per
+//! conservation check per synchronisation point, the engine's curves (VDFs, profiles, g(r), … as JSON), and the
 //! `run` curve with the rest of the report.
 //!
 //! The store keeps no result metadata but the estimators' version, so the steady-state flag

@@ -5,7 +5,8 @@
 //! (every 100 collisions per particle) and, between them, after about a second's worth of
 //! collisions (a stop that changes nothing in the engine's state), where the worker reports
 //! progress and obeys an abandonment. At a synchronisation point, and only there, the worker
-//! records one series row per observable (indexed by the synchronisation point, so resumed
+//! records one series row per scalar observable and per conservation check (indexed by the
+//! synchronisation point, so resumed
 //! runs write the same rows), reports progress, obeys its [`Control`] (suspend: checkpoint and
 //! stop; abandon: stop) and, when `checkpoint_every` has passed since the last one, sends a
 //! checkpoint: the engine snapshot with the statistics and series rows up to that instant.

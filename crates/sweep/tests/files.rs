@@ -129,7 +129,11 @@ mod run_flags {
             (&["--workers", "-1"], "error: --workers: expected 1 to 1024, got -1\n"),
             (
                 &["--workers", "abc"],
-                "error: invalid value 'abc' for '--workers <K>': invalid digit found in string\n",
+                "error: invalid value 'abc' for '--workers <K>': expected a whole number, got abc\n",
+            ),
+            (
+                &["--workers", "2.5"],
+                "error: invalid value '2.5' for '--workers <K>': expected a whole number, got 2.5\n",
             ),
             (&["--bogus"], "error: unexpected argument '--bogus' found\n"),
             (

@@ -159,10 +159,10 @@ fn bad_flags_name_the_flag_and_exit_2() {
         (vec!["--mu", "1e999"], "--mu"),
         (vec!["--observables", "foo"], "--observables"),
         (vec!["--target", "lambda"], "--target"),
-        (vec!["--n", "-5"], "expected a whole number ≥ 0, got -5"),
+        (vec!["--n", "-5"], "expected a whole number, got -5"),
         (
             vec!["--stat-cells", "2.5"],
-            "expected a whole number ≥ 0, got 2.5",
+            "expected a whole number, got 2.5",
         ),
         (
             vec!["--seed", "-1"],
@@ -221,10 +221,10 @@ fn every_scene_field_has_a_flag_whose_default_is_the_engines() {
 }
 
 /// The energy drift against run time (the series' `conservation`): without shear, an elastic
-/// gas of smooth spheres keeps its kinetic energy to rounding at every synchronisation point,
-/// and an inelastic one only ever loses energy, so its drift falls at every point (towards
-/// about −1/2 for smooth spheres, whose spins keep what they start with, about half). The
-/// total momentum is conserved by every collision, dissipative or not.
+/// gas of smooth or perfectly rough spheres keeps its kinetic energy to rounding at every
+/// synchronisation point, and an inelastic one only ever loses energy, so its drift falls at
+/// every point (towards about −1/2 for smooth spheres, whose spins keep what they start
+/// with, about half). The total momentum is conserved by every collision, dissipative or not.
 #[test]
 fn the_series_give_the_energy_and_momentum_drift_against_run_time() {
     let base = [
@@ -261,9 +261,17 @@ fn the_series_give_the_energy_and_momentum_drift_against_run_time() {
         points.push(pair(&v["conservation"]));
         points
     };
-    for (energy, momentum) in drifts(&["--e", "1", "--beta0", "-1"]) {
-        assert!(energy.abs() < 1e-12, "elastic energy drift {energy}");
-        assert!(momentum < 1e-12, "momentum drift {momentum}");
+    // Smooth, and perfectly rough (whose collisions trade energy between translation and
+    // spin but lose none).
+    for extra in [&["--beta0", "-1"][..], &["--beta0", "1", "--mu", "inf"]] {
+        let args: Vec<&str> = ["--e", "1"].iter().chain(extra).copied().collect();
+        for (energy, momentum) in drifts(&args) {
+            assert!(
+                energy.abs() < 1e-12,
+                "{extra:?}: elastic energy drift {energy}"
+            );
+            assert!(momentum < 1e-12, "{extra:?}: momentum drift {momentum}");
+        }
     }
     let cooling = drifts(&["--e", "0.99", "--beta0", "-1"]);
     let mut last = 0.0;

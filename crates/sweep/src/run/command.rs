@@ -195,7 +195,10 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
                      {}` retries them)",
                     plural(failed, "job"),
                     plural(u64::from(c.settings.max_attempts), "attempt"),
-                    c.settings.max_attempts.max(t.failed_attempts) + 1
+                    c.settings
+                        .max_attempts
+                        .max(t.failed_attempts)
+                        .saturating_add(1)
                 );
                 return Ok(ExitCode::FAILURE);
             }
