@@ -139,6 +139,26 @@ pub fn calibrate(scene: &Scene) -> Option<Speed> {
     })
 }
 
+/// Speeds for an estimate's text: one, or the lowest to the highest.
+pub fn rates_text(rates: impl Iterator<Item = f64> + Clone) -> String {
+    let lo = rates.clone().fold(f64::INFINITY, f64::min);
+    let hi = rates.fold(0.0, f64::max);
+    if lo == hi {
+        fmt_count(lo)
+    } else {
+        format!("{} to {}", fmt_count(lo), fmt_count(hi))
+    }
+}
+
+/// What calibration runs were, for an estimate's text: the one run, or how many (one per φ).
+pub fn calibration_text(calibrated: &[(f64, Speed)]) -> Option<String> {
+    match calibrated {
+        [] => None,
+        [(_, one)] => Some(one.source.clone()),
+        many => Some(format!("{} calibration runs, one per φ", many.len())),
+    }
+}
+
 /// Spheres up to which the state of a job stays in the caches of the development machine and a
 /// collision costs about what it costs at [`CALIBRATION_N`] (docs/performance.md: 13% more at
 /// N = 8000).

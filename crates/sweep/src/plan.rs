@@ -376,13 +376,7 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
         rates.push(speed.collisions_per_s);
         calibrated.push((scene.phi, speed));
     }
-    let lo = rates.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = rates.iter().copied().fold(0.0, f64::max);
-    let at = if lo == hi {
-        fmt_count(lo)
-    } else {
-        format!("{} to {}", fmt_count(lo), fmt_count(hi))
-    };
+    let at = cost::rates_text(rates.iter().copied());
     let done_text = (from_done > 0).then(|| {
         format!(
             "the store's {} {}",
@@ -394,11 +388,7 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
             }
         )
     });
-    let calibration_text = match calibrated.as_slice() {
-        [] => None,
-        [(_, one)] => Some(one.source.clone()),
-        many => Some(format!("{} calibration runs, one per φ", many.len())),
-    };
+    let calibration_text = cost::calibration_text(&calibrated);
     let source = [done_text, calibration_text]
         .into_iter()
         .flatten()

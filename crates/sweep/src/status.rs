@@ -165,6 +165,8 @@ struct Left {
     speed: Option<f64>,
     /// It has targets, and may end before its collisions.
     targeted: bool,
+    /// Its scene, for a calibration run when no job has run yet.
+    scene: granular_engine::Scene,
 }
 
 /// The throughput and ETA lines; `gone`: the running jobs whose process is gone (they count
@@ -189,15 +191,24 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
                     .or_else(|| measured.speed(&scene))
                     .or_else(|| partly.speed(&scene)),
                 targeted: !scene.targets.is_empty(),
+                scene,
             });
         }
     }
     // (A stable sort: within each group, the order of the jobs.)
     left.sort_by_key(|j| !j.running);
-    let overall = partly.overall();
+    // Before any job has run, a short calibration run per density, as `sweep plan` measures.
+    let calibrated = if partly.overall().is_none() {
+        calibrate(&mut left)
+    } else {
+        Vec::new()
+    };
+    let overall = partly
+        .overall()
+        .or_else(|| calibrated.first().map(|(_, s)| s.collisions_per_s));
     let running = left.iter().filter(|j| j.running).count();
     let mut out = String::new();
-    if let Some(rate) = overall {
+    if let Some(rate) = partly.overall() {
         let source = if measured.jobs() > 0 {
             plural(measured.jobs() as u64, "done job")
         } else {
@@ -224,6 +235,14 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
         ));
         return out;
     };
+    let measured_on = cost::calibration_text(&calibrated)
+        .map(|source| {
+            format!(
+                " at {} collisions/s measured on {source}",
+                cost::rates_text(calibrated.iter().map(|(_, s)| s.collisions_per_s))
+            )
+        })
+        .unwrap_or_default();
     let times: Vec<f64> = left
         .iter()
         .map(|j| j.collisions / j.speed.unwrap_or(fallback))
@@ -235,7 +254,7 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
         // While jobs run, on as many workers.
         let (_, wall) = cost::wall_time(&times, running);
         out.push_str(&format!(
-            "{left_text}, {about} {} with {} at a time\n",
+            "{left_text}, {about} {} with {} at a time{measured_on}\n",
             fmt_duration(wall),
             plural(running as u64, "job")
         ));
@@ -243,11 +262,19 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
         // Nothing running: as `plan` says it, on every core of this machine.
         let (cores, wall) = cost::wall_time(&times, cost::cores());
         out.push_str(&format!(
-            "{left_text}, {about} {} of CPU time ({} on {} with `sweep run --workers {cores}`)\n",
+            "{left_text}, {about} {} of CPU time ({} on {} with `sweep run --workers \
+             {cores}`){measured_on}\n",
             fmt_duration(times.iter().sum()),
             fmt_duration(wall),
             plural(cores as u64, "core")
         ));
+    }
+    if !calibrated.is_empty() {
+        let largest = left.iter().map(|j| j.scene.n).max().unwrap_or(0);
+        if let Some(note) = cost::size_note(largest) {
+            out.push_str(&note);
+            out.push('\n');
+        }
     }
     if guessed > 0 {
         out.push_str(&format!(
@@ -267,6 +294,25 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
         ));
     }
     out
+}
+
+/// Gives every job left a speed from a short calibration run of its density (one per
+/// density); returns the runs, with their densities. A density whose run fails keeps none.
+fn calibrate(left: &mut [Left]) -> Vec<(f64, cost::Speed)> {
+    let mut calibrated: Vec<(f64, cost::Speed)> = Vec::new();
+    for job in left.iter_mut() {
+        let phi = job.scene.phi;
+        if !calibrated.iter().any(|(p, _)| *p == phi) {
+            if let Some(speed) = cost::calibrate(&job.scene) {
+                calibrated.push((phi, speed));
+            }
+        }
+        job.speed = calibrated
+            .iter()
+            .find(|(p, _)| *p == phi)
+            .map(|(_, s)| s.collisions_per_s);
+    }
+    calibrated
 }
 
 #[cfg(test)]

@@ -503,14 +503,24 @@ mod status_export {
         dir.ok(&["plan", "a.json"]);
         dir.ok(&["plan", "b.json"]);
         let run = dir.ok(&["status"]);
+        let (table, left) = run.stdout.split_at(run.stdout.find("left:").unwrap_or(0));
         assert_text(
             "sweep  jobs  pending  running  done  failed
 a         3        3        0     0       0
 b         1        1        0     0       0
 (all)     3        3        0     0       0
-left: 3 jobs, 6.00e4 collisions (no speed measured yet: run `sweep run`)
 ",
-            &run.stdout,
+            table,
+        );
+        // No job has run: the time left comes, as `plan` gives it, from a calibration run of
+        // the jobs' density (its speed is this machine's, so only the form is checked).
+        assert!(
+            left.starts_with("left: 3 jobs, 6.00e4 collisions, about ")
+                && left.contains(" of CPU time (")
+                && left.contains(" collisions/s measured on a ")
+                && left.ends_with(" calibration run\n")
+                && left.lines().count() == 1,
+            "{run}"
         );
     }
 
