@@ -325,21 +325,20 @@ pub struct SimArgs {
 /// Parses a count, a whole number (clap's own parser says "invalid digit found in string" of
 /// `-1` and of `2.5`). Its range is the flag's, checked where the flag is used.
 fn whole(s: &str) -> Result<usize, String> {
-    s.parse::<usize>().map_err(|_| {
-        if s.parse::<u128>().is_ok() {
-            format!("expected a whole number of at most {}, got {s}", usize::MAX)
-        } else {
-            format!("expected a whole number, got {s}")
-        }
-    })
+    parse_whole(s, usize::MAX)
 }
 
 /// Parses a whole number that may be negative, for flags whose range is checked where they
 /// are used (so that `-1` and `0` get the same message).
 fn integer(s: &str) -> Result<i64, String> {
-    s.parse::<i64>().map_err(|_| {
-        if s.parse::<i128>().is_ok() {
-            format!("expected a whole number of at most {}, got {s}", i64::MAX)
+    parse_whole(s, i64::MAX)
+}
+
+/// A whole number of type `T`, whose largest value is `max`; the error says which was asked.
+fn parse_whole<T: std::str::FromStr + std::fmt::Display>(s: &str, max: T) -> Result<T, String> {
+    s.parse::<T>().map_err(|_| {
+        if s.parse::<u128>().is_ok() {
+            format!("expected a whole number of at most {max}, got {s}")
         } else {
             format!("expected a whole number, got {s}")
         }
