@@ -135,7 +135,10 @@ pub fn calibrate(scene: &Scene) -> Option<Speed> {
     let wall = start.elapsed().as_secs_f64();
     (wall > 0.0).then(|| Speed {
         collisions_per_s: engine.collisions() as f64 / wall,
-        source: format!("a {} calibration run", fmt_duration(wall)),
+        source: {
+            let took = fmt_duration(wall);
+            format!("{} {took} calibration run", article(&took))
+        },
     })
 }
 
@@ -156,6 +159,16 @@ pub fn calibration_text(calibrated: &[(f64, Speed)]) -> Option<String> {
         [] => None,
         [(_, one)] => Some(one.source.clone()),
         many => Some(format!("{} calibration runs, one per φ", many.len())),
+    }
+}
+
+/// "a" or "an" before a number as it is read: an 8, an 11, an 18, an 80 ms; a 1.1, a 12 ms.
+fn article(number: &str) -> &'static str {
+    let whole: String = number.chars().take_while(char::is_ascii_digit).collect();
+    if whole.starts_with('8') || whole == "11" || whole == "18" {
+        "an"
+    } else {
+        "a"
     }
 }
 
@@ -262,6 +275,22 @@ mod tests {
         assert_eq!(fmt_duration(999.0 * 86_400.0), "999 d 0 h");
         assert_eq!(fmt_duration(1000.0 * 86_400.0), "3 years");
         assert_eq!(fmt_duration(1e300), "3.17e292 years");
+    }
+
+    #[test]
+    fn a_duration_takes_the_article_it_is_read_with() {
+        for (text, want) in [
+            ("8 ms", "an"),
+            ("11 ms", "an"),
+            ("18 s", "an"),
+            ("80 ms", "an"),
+            ("1.1 s", "a"),
+            ("12 ms", "a"),
+            ("110 ms", "a"),
+            ("0.2 s", "a"),
+        ] {
+            assert_eq!(article(text), want, "{text}");
+        }
     }
 
     #[test]

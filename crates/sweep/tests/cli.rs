@@ -185,7 +185,7 @@ mod plan {
         let out = dir.ok(&["plan", "d.json"]);
         let line = out.stdout.lines().nth(1).unwrap_or_default();
         assert!(
-            line.contains(" collisions/s measured on the store's 1 done job for 1 of them and a ")
+            line.contains(" collisions/s measured on the store's 1 done job for 1 of them and a")
                 && line.ends_with(" calibration run"),
             "{out}"
         );
@@ -517,7 +517,7 @@ b         1        1        0     0       0
         assert!(
             left.starts_with("left: 3 jobs, 6.00e4 collisions, about ")
                 && left.contains(" of CPU time (")
-                && left.contains(" collisions/s measured on a ")
+                && left.contains(" collisions/s measured on a")
                 && left.ends_with(" calibration run\n")
                 && left.lines().count() == 1,
             "{run}"
