@@ -142,6 +142,19 @@ pub fn calibrate(scene: &Scene) -> Option<Speed> {
     })
 }
 
+/// The speed of `scene`'s density from `runs`, the calibration runs of an estimate (one per
+/// φ): that of the density's run if there is one, else of a new run of `scene`, kept in
+/// `runs`; `None` if that run fails.
+pub fn calibrated_speed(runs: &mut Vec<(f64, Speed)>, scene: &Scene) -> Option<f64> {
+    if let Some((_, s)) = runs.iter().find(|(phi, _)| *phi == scene.phi) {
+        return Some(s.collisions_per_s);
+    }
+    let speed = calibrate(scene)?;
+    let rate = speed.collisions_per_s;
+    runs.push((scene.phi, speed));
+    Some(rate)
+}
+
 /// Speeds for an estimate's text: one, or the lowest to the highest.
 pub fn rates_text(rates: impl Iterator<Item = f64> + Clone) -> String {
     let lo = rates.clone().fold(f64::INFINITY, f64::min);

@@ -359,11 +359,7 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
             continue;
         }
         largest_calibrated = largest_calibrated.max(scene.n);
-        if let Some((_, s)) = calibrated.iter().find(|(phi, _)| *phi == scene.phi) {
-            rates.push(s.collisions_per_s);
-            continue;
-        }
-        let Some(speed) = cost::calibrate(scene) else {
+        let Some(rate) = cost::calibrated_speed(&mut calibrated, scene) else {
             writeln!(
                 std::io::stdout(),
                 "left to run: {jobs}, {} collisions (speed unknown: the calibration run of {} \
@@ -373,8 +369,7 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
             )?;
             return Ok(());
         };
-        rates.push(speed.collisions_per_s);
-        calibrated.push((scene.phi, speed));
+        rates.push(rate);
     }
     let at = cost::rates_text(rates.iter().copied());
     let done_text = (from_done > 0).then(|| {

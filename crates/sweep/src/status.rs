@@ -197,18 +197,17 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
     }
     // (A stable sort: within each group, the order of the jobs.)
     left.sort_by_key(|j| !j.running);
+    let overall = partly.overall();
     // Before any job has run, a short calibration run per density, as `sweep plan` measures.
-    let calibrated = if partly.overall().is_none() {
-        calibrate(&mut left)
-    } else {
-        Vec::new()
-    };
-    let overall = partly
-        .overall()
-        .or_else(|| calibrated.first().map(|(_, s)| s.collisions_per_s));
+    let mut calibrated = Vec::new();
+    if overall.is_none() {
+        for job in &mut left {
+            job.speed = cost::calibrated_speed(&mut calibrated, &job.scene);
+        }
+    }
     let running = left.iter().filter(|j| j.running).count();
     let mut out = String::new();
-    if let Some(rate) = partly.overall() {
+    if let Some(rate) = overall {
         let source = if measured.jobs() > 0 {
             plural(measured.jobs() as u64, "done job")
         } else {
@@ -229,7 +228,8 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
         plural(left.len() as u64, "job"),
         fmt_count(collisions)
     );
-    let Some(fallback) = overall else {
+    let fallback = overall.or_else(|| calibrated.first().map(|(_, s)| s.collisions_per_s));
+    let Some(fallback) = fallback else {
         out.push_str(&format!(
             "{left_text} (no speed measured yet: run `sweep run`)\n"
         ));
@@ -294,25 +294,6 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
         ));
     }
     out
-}
-
-/// Gives every job left a speed from a short calibration run of its density (one per
-/// density); returns the runs, with their densities. A density whose run fails keeps none.
-fn calibrate(left: &mut [Left]) -> Vec<(f64, cost::Speed)> {
-    let mut calibrated: Vec<(f64, cost::Speed)> = Vec::new();
-    for job in left.iter_mut() {
-        let phi = job.scene.phi;
-        if !calibrated.iter().any(|(p, _)| *p == phi) {
-            if let Some(speed) = cost::calibrate(&job.scene) {
-                calibrated.push((phi, speed));
-            }
-        }
-        job.speed = calibrated
-            .iter()
-            .find(|(p, _)| *p == phi)
-            .map(|(_, s)| s.collisions_per_s);
-    }
-    calibrated
 }
 
 #[cfg(test)]
