@@ -1,5 +1,7 @@
 //! Errors of the engine: invalid scenes, and states the event loop refuses to continue from.
 
+use std::borrow::Cow;
+
 use thiserror::Error;
 
 /// A scene that cannot be simulated; the message names the field and its value.
@@ -12,8 +14,8 @@ pub enum SceneError {
         field: &'static str,
         /// Its value, formatted.
         value: String,
-        /// What would be accepted.
-        expected: &'static str,
+        /// What would be accepted (a fixed text, or one that gives a bound of this scene).
+        expected: Cow<'static, str>,
     },
     /// The periodic box is shorter than two diameters, so a sphere could touch its own image.
     #[error("n, phi: the box edge L = {length:.3} is below 2 diameters; raise n or lower phi")]

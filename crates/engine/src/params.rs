@@ -182,7 +182,7 @@ impl Scene {
             SceneError::OutOfRange {
                 field,
                 value: fmt_value(value),
-                expected,
+                expected: expected.into(),
             }
         }
         if !(2..=MAX_N).contains(&self.n) {
@@ -246,7 +246,8 @@ impl Scene {
             return Err(SceneError::OutOfRange {
                 field: "stat_cells",
                 value: self.stat_cells.to_string(),
-                expected: "at most (n/8)^(1/3) cells per side with vdf_reference = cells (≥ 8 spheres per cell)",
+                expected: "at most (n/8)^(1/3) cells per side with vdf_reference = cells (≥ 8 spheres per cell)"
+                    .into(),
             });
         }
         if !(1..=1000).contains(&self.profile_bins) {
@@ -262,11 +263,13 @@ impl Scene {
         if !(self.gr_dr.is_finite() && self.gr_dr > 0.0 && self.gr_dr < self.gr_rmax) {
             return Err(bad("gr_dr", self.gr_dr, "a number in (0, gr_rmax)"));
         }
-        if self.gr_rmax / self.gr_dr > MAX_GR_SHELLS {
+        // The shells counted are those out to the radius measured: beyond half the box the
+        // radius is cut to L/2 (`observables::layout`), so a far `gr_rmax` asks for no more.
+        if self.gr_rmax.min(0.5 * self.box_length()) / self.gr_dr > MAX_GR_SHELLS {
             return Err(bad(
                 "gr_dr",
                 self.gr_dr,
-                "a number ≥ gr_rmax/10^4 (at most 10^4 shells)",
+                "a number ≥ min(gr_rmax, L/2)/10^4 (at most 10^4 shells)",
             ));
         }
         // The shells start at r = 0, so one of their edges must fall on contact, r = d:
@@ -287,7 +290,7 @@ impl Scene {
                 return Err(SceneError::OutOfRange {
                     field: "targets",
                     value: name.clone(),
-                    expected: "the name of a scalar observable",
+                    expected: "the name of a scalar observable".into(),
                 });
             }
             if !(target.is_finite() && target > 0.0) {
@@ -301,7 +304,11 @@ impl Scene {
         crate::init::check_start(self.n, self.phi)?;
         if let Some(w) = self.cell_size {
             if w > l {
-                return Err(bad("cell_size", w, "a number ≤ the box length"));
+                return Err(SceneError::OutOfRange {
+                    field: "cell_size",
+                    value: fmt_value(w),
+                    expected: format!("a number ≤ the box edge L = {l:.3}").into(),
+                });
             }
         }
         Ok(())
@@ -476,6 +483,23 @@ mod tests {
             t.validate().unwrap();
         }
         t.gr_dr = 0.05;
+        // A radius beyond half the box is measured out to L/2 (L = 37.41 here), and the
+        // shells are counted to there: 374 of them at the default width, not 2 × 10^4.
+        t.gr_rmax = 1000.0;
+        t.validate().unwrap();
+        t.gr_dr = 0.5 * t.box_length() / 1e4 * 0.99;
+        assert!(t.validate().unwrap_err().to_string().starts_with("gr_dr: "));
+        t.gr_rmax = 5.0;
+        t.gr_dr = 0.05;
+        // Cells no wider than the box, which the message gives.
+        t.cell_size = Some(40.0);
+        assert_eq!(
+            t.validate().unwrap_err().to_string(),
+            "cell_size: expected a number ≤ the box edge L = 37.411, got 40"
+        );
+        t.cell_size = Some(37.0);
+        t.validate().unwrap();
+        t.cell_size = None;
         let mut t = s;
         t.collisions = 2e12; // 10^15 collisions of N = 1000
         t.validate().unwrap();
