@@ -76,8 +76,7 @@ pub struct RunArgs {
         long,
         value_name = "SECONDS",
         default_value_t = 30.0,
-        allow_negative_numbers = true
-    )]
+        allow_negative_numbers = true, value_parser = number)]
     pub checkpoint_every: f64,
     /// A running job whose heartbeat is older than this many seconds belongs to a dead
     /// process and is taken over. A finite number, at least 5; keep it well above the 1 s
@@ -86,8 +85,7 @@ pub struct RunArgs {
         long,
         value_name = "SECONDS",
         default_value_t = DEFAULT_STALE_AFTER,
-        allow_negative_numbers = true
-    )]
+        allow_negative_numbers = true, value_parser = number)]
     pub stale_after: f64,
     /// Attempts (starts, including takeovers after a crash) before a job is failed; a failed
     /// job with fewer attempts is retried, from its checkpoint.
@@ -229,10 +227,10 @@ pub struct BenchArgs {
           allow_negative_numbers = true, value_parser = whole)]
     pub n: Vec<usize>,
     /// Collisions per particle run before timing starts.
-    #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 50.0, allow_negative_numbers = true, value_parser = number)]
     pub warmup: f64,
     /// Collisions per particle timed in each round.
-    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true, value_parser = number)]
     pub measure: f64,
     /// Timed rounds of every scene and N, taken in turn (one round of each, then the next):
     /// the figures are their medians, so a noisy spell of the machine spoils one round, not the
@@ -256,43 +254,44 @@ pub struct SimArgs {
     #[arg(long, default_value_t = 1000, allow_negative_numbers = true, value_parser = whole)]
     pub n: usize,
     /// Volume fraction φ, in [1e-6, 0.74), and no denser than the initial lattice of N spheres holds.
-    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true, value_parser = number)]
     pub phi: f64,
     /// Normal coefficient of restitution e, in [0, 1].
-    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true, value_parser = number)]
     pub e: f64,
     /// Sticking tangential restitution β0, in [−1, 1].
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, value_parser = number)]
     pub beta0: f64,
     /// Coulomb friction μ ≥ 0, or `inf` for the constant-β model.
     #[arg(long, default_value = "inf", value_parser = parse_mu, allow_hyphen_values = true)]
     pub mu: f64,
     /// Shear rate γ: 0 (no shear: homogeneous cooling or equilibrium) or in [1e-6, 1e6]. It is
     /// the unit of time (the initial temperature is (γd)²), so only 0 or not changes the physics.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true, value_parser = number)]
     pub shear: f64,
     /// Run length in collisions per particle (2 × collisions / N).
-    #[arg(long, default_value_t = 2000.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 2000.0, allow_negative_numbers = true, value_parser = number)]
     pub collisions: f64,
     /// Collisions per particle discarded as transient before statistics are taken [default:
     /// a quarter of --collisions, 500 at its default].
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, value_parser = number)]
     pub discard: Option<f64>,
     /// Seed of the random initial state (at most 2^53).
     #[arg(long, default_value_t = 1, allow_negative_numbers = true,
           value_parser = seed)]
     pub seed: u64,
     /// Reduced moment of inertia 4I/(m d²), in (0, 2/3]; 0.4 is a solid sphere.
-    #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.4, allow_negative_numbers = true, value_parser = number)]
     pub inertia: f64,
     /// TC-model duration, in units of 1/γ (without shear, of the initial thermal time): a
     /// collision within this time of a sphere's previous one is elastic and smooth (e = 1,
     /// β = −1: no spin change).
-    #[arg(long, default_value_t = 1e-6, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1e-6, allow_negative_numbers = true, value_parser = number)]
     pub tc: f64,
-    /// Cell edge of the neighbour grid in diameters (≥ 1); chosen for the density if absent.
-    #[arg(long, allow_negative_numbers = true)]
-    pub cell_size: Option<f64>,
+    /// Cell edge of the neighbour grid in diameters (≥ 1), or `auto` (the default): chosen
+    /// for the density.
+    #[arg(long, value_name = "WIDTH", allow_negative_numbers = true, value_parser = cell_size)]
+    pub cell_size: Option<CellSize>,
     /// Comma-separated observables to measure, or `all` (default: T, theta, ratio, lambda,
     /// kurtosis.Cx, kurtosis.Omz, collision_frequency).
     #[arg(long)]
@@ -314,11 +313,11 @@ pub struct SimArgs {
     pub profile_bins: usize,
     /// Largest pair distance of g(r) and the velocity correlations, diameters (beyond half
     /// the box, L/2, taken as L/2).
-    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true, value_parser = number)]
     pub gr_rmax: f64,
     /// Shell width of g(r) and the velocity correlations, diameters: 1/k for a whole k (a
     /// shell starts at contact).
-    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true, value_parser = number)]
     pub gr_dr: f64,
 }
 
@@ -351,6 +350,42 @@ fn seed(s: &str) -> Result<u64, String> {
         Ok(v) if v <= crate::scene::MAX_SEED => Ok(v),
         _ => Err(format!("expected a whole number from 0 to 2^53, got {s}")),
     }
+}
+
+/// Parses a number (a float as Rust reads it, `inf` included; ranges are checked where it is
+/// used), with a message a reader of the flag understands.
+fn number(s: &str) -> Result<f64, String> {
+    s.parse::<f64>()
+        .map_err(|_| format!("expected a number, got {s}"))
+}
+
+/// The cell width of `sweep sim --cell-size`: a number of diameters, or the engine's choice.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CellSize {
+    /// `auto`: the engine chooses for the density.
+    Auto,
+    /// This many diameters.
+    Width(f64),
+}
+
+impl CellSize {
+    /// The scene's `cell_size`: `None` for the engine's choice.
+    pub fn width(self) -> Option<f64> {
+        match self {
+            CellSize::Auto => None,
+            CellSize::Width(w) => Some(w),
+        }
+    }
+}
+
+/// Parses `--cell-size`: `auto` (in any case) or a number.
+fn cell_size(s: &str) -> Result<CellSize, String> {
+    if s.eq_ignore_ascii_case("auto") {
+        return Ok(CellSize::Auto);
+    }
+    s.parse::<f64>()
+        .map(CellSize::Width)
+        .map_err(|_| format!("expected a number of diameters or auto, got {s}"))
 }
 
 /// Parses μ: a number or `inf` ([`is_infinity_word`]); a number too large for a float is

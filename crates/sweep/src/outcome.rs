@@ -9,8 +9,13 @@
 //! collisions made elastic by the TC model).
 
 use granular_engine::{Engine, Report, RESULTS_VERSION};
-use granular_store::{Curve, JobRow, JobState, Scalar, SeriesPoint};
+use std::collections::BTreeMap;
+
+use granular_store::{Curve, JobId, JobRow, JobState, Scalar, SeriesPoint, Store};
+use serde::Deserialize;
 use serde_json::json;
+
+use crate::error::UsageError;
 
 /// Name of the curve holding the run information (steady reason, counters, conservation).
 pub const RUN_CURVE: &str = "run";
@@ -123,6 +128,35 @@ pub fn run_curve(report: &Report) -> Curve {
     Curve {
         name: RUN_CURVE.to_string(),
         payload: payload.to_string(),
+    }
+}
+
+/// A curve as the engine stores it (NaN as null).
+#[derive(Debug, Deserialize)]
+pub struct StoredCurve {
+    /// Name of the abscissa.
+    pub x_name: String,
+    /// Abscissae.
+    pub x: Vec<Option<f64>>,
+    /// Columns by name.
+    pub y: BTreeMap<String, Vec<Option<f64>>>,
+    /// Standard errors of the columns.
+    #[serde(default)]
+    pub err: BTreeMap<String, Vec<Option<f64>>>,
+}
+
+impl StoredCurve {
+    /// Decodes a stored curve of `job`; one that this program would not have written is a
+    /// damaged store, named with the file (exit status 2).
+    pub fn decode(store: &Store, job: JobId, curve: &Curve) -> Result<StoredCurve, UsageError> {
+        serde_json::from_str(&curve.payload).map_err(|e| {
+            UsageError(format!(
+                "{}: damaged sweep store: curve {} of job {}: {e} (file left untouched)",
+                store.path().display(),
+                curve.name,
+                job.0
+            ))
+        })
     }
 }
 

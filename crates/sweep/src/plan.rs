@@ -271,8 +271,12 @@ fn with_lists_named(msg: String, err: &SceneError, raw: &RawGrid) -> String {
 
 /// Reads, checks and expands a grid file; errors are usage errors naming the file.
 pub fn read(path: &Path) -> Result<(String, Plan), UsageError> {
-    let text = std::fs::read_to_string(path)
+    let mut text = std::fs::read_to_string(path)
         .map_err(|e| UsageError(format!("{}: cannot read: {e}", path.display())))?;
+    // A byte-order mark, which some editors put before UTF-8 text, is not JSON.
+    if let Some(rest) = text.strip_prefix('\u{feff}') {
+        text = rest.to_string();
+    }
     let plan = parse(&path.display().to_string(), &text)?;
     Ok((text, plan))
 }

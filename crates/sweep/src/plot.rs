@@ -13,25 +13,15 @@ use std::process::ExitCode;
 use anyhow::{Context, Result};
 use granular_store::JobId;
 use plotters::prelude::*;
-use serde::Deserialize;
 
 use crate::args::{PlotArgs, QueryArgs, QueryFormat};
 use crate::db;
 use crate::error::UsageError;
+use crate::outcome;
 use crate::query;
 use crate::scene::Param;
 
 const SIZE: (u32, u32) = (900, 620);
-
-/// A curve as the engine stores it.
-#[derive(Deserialize)]
-struct StoredCurve {
-    x_name: String,
-    x: Vec<Option<f64>>,
-    y: std::collections::BTreeMap<String, Vec<Option<f64>>>,
-    #[serde(default)]
-    err: std::collections::BTreeMap<String, Vec<Option<f64>>>,
-}
 
 /// The symbol of a statistic or parameter, for axis labels.
 fn symbol(name: &str) -> String {
@@ -569,8 +559,7 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
             if names.is_empty() { "none".to_string() } else { names.join(", ") }
         ))
     })?;
-    let curve: StoredCurve = serde_json::from_str(&stored.payload)
-        .with_context(|| format!("curve {} of job {}", a.what, job.0))?;
+    let curve = outcome::StoredCurve::decode(&store, job, &stored)?;
     let log_y = a.what == "vdf";
     render(&a.output, |root| {
         root.fill(&WHITE)?;

@@ -10,7 +10,7 @@ use granular_engine::params::VdfReference;
 use granular_engine::{Engine, ObservableSet, Report, Scene, Status};
 use serde_json::{json, Map, Value};
 
-use crate::args::SimArgs;
+use crate::args::{CellSize, SimArgs};
 use crate::error::UsageError;
 
 /// Builds the scene of the flags; a bad value is a usage error naming the flag.
@@ -70,7 +70,7 @@ pub fn scene_of(a: &SimArgs) -> Result<Scene, UsageError> {
         discard: a.discard.unwrap_or(a.collisions / 4.0),
         seed: a.seed,
         tc: a.tc,
-        cell_size: a.cell_size,
+        cell_size: a.cell_size.and_then(CellSize::width),
         observables,
         targets,
         vdf_reference,

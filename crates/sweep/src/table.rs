@@ -80,7 +80,10 @@ pub fn fmt_sig(x: f64, digits: usize) -> String {
     if x == 0.0 {
         return "0".to_string();
     }
-    let magnitude = x.abs().log10().floor() as i32;
+    // The magnitude after rounding to `digits`: 0.0999999 is 0.100, not 0.1000.
+    let digits = digits.max(1);
+    let rounded: f64 = format!("{:.*e}", digits - 1, x).parse().unwrap_or(x);
+    let magnitude = rounded.abs().log10().floor() as i32;
     if !(-3..6).contains(&magnitude) {
         return format!("{:.*e}", digits.saturating_sub(1), x);
     }
@@ -146,6 +149,14 @@ mod tests {
         assert_eq!(fmt_sig(f64::NAN, 3), "nan");
         assert_eq!(fmt_sig(f64::INFINITY, 3), "inf");
         assert_eq!(fmt_sig(0.0, 3), "0");
+        // Digits that round up into the next power of ten (an axis tick at 0.1 comes out of
+        // the arithmetic as 0.09999999999999998).
+        assert_eq!(fmt_sig(0.1 - 2e-17, 3), "0.100");
+        assert_eq!(fmt_sig(-0.1 + 2e-17, 3), "-0.100");
+        assert_eq!(fmt_sig(99.996, 4), "100.0");
+        assert_eq!(fmt_sig(999_999.7, 3), "1.00e6");
+        assert_eq!(fmt_sig(0.000_999_97, 3), "0.00100");
+        assert_eq!(fmt_sig(0.000_099_997, 3), "1.00e-4");
         assert_eq!(csv_num(0.1), "0.1");
         assert_eq!(json_num(f64::NAN), Value::Null);
         assert_eq!(json_num(f64::INFINITY), Value::String("inf".into()));

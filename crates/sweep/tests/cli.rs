@@ -144,6 +144,15 @@ mod plan {
             "planned sweep \"a\" in sweep.db: 3 points × 2 replicas = 6 jobs (0 new, 6 already in the store)\n"
         ), "{second}");
         assert_eq!(util::jobs(&dir.store()), jobs, "the jobs changed");
+        // The same file as an editor may save it, with a byte-order mark: the same grid.
+        let text = grid("a", 100, 400, "0.1, 1, \"inf\"", 2);
+        dir.write("bom.json", &format!("\u{feff}{text}"));
+        let third = dir.ok(&["plan", "bom.json"]);
+        assert!(
+            third.stdout.contains("(0 new, 6 already in the store)"),
+            "{third}"
+        );
+        assert_eq!(util::jobs(&dir.store()), jobs, "the jobs changed");
     }
 
     #[test]

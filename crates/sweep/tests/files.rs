@@ -148,6 +148,10 @@ mod run_flags {
             (&["--checkpoint-every", "nan"], "error: --checkpoint-every: expected a number of seconds ≥ 0 (or inf), got NaN\n"),
             (&["--max-attempts", "0"], "error: --max-attempts: expected 1 to 4294967295, got 0\n"),
             (&["--max-attempts", "-1"], "error: --max-attempts: expected 1 to 4294967295, got -1\n"),
+            (
+                &["--checkpoint-every", "30s"],
+                "error: invalid value '30s' for '--checkpoint-every <SECONDS>': expected a number, got 30s\n",
+            ),
         ];
         for (flags, want) in cases {
             let mut args = vec!["run"];
@@ -299,6 +303,43 @@ mod refused {
     }
 
     #[test]
+    fn a_damaged_curve_is_a_damaged_store_where_it_is_read() {
+        let dir = Dir::new("damaged-curve");
+        let text = grid("g", 100, 200, "0.1", 1).replace("[\"T\", \"lambda\"]", "[\"T\", \"vdf\"]");
+        dir.write("g.json", &text);
+        dir.ok(&["plan", "g.json"]);
+        dir.ok(&["run", "--workers", "1"]);
+        dir.ok(&["plot", "vdf", "--job", "1", "-o", "v.svg"]);
+        dir.ok(&["export", "--format", "json", "--curves"]);
+        // Valid JSON, but no curve: as a hand edit or another program would leave it.
+        let raw = dir.raw();
+        let changed = raw
+            .execute("UPDATE curves SET payload = '[1,2]' WHERE name = 'vdf'", [])
+            .unwrap();
+        assert_eq!(changed, 1);
+        raw.execute_batch("PRAGMA wal_checkpoint(TRUNCATE);")
+            .unwrap();
+        drop(raw);
+        let before = std::fs::read(dir.file("sweep.db")).unwrap();
+        for args in [
+            &["plot", "vdf", "--job", "1", "-o", "w.svg"][..],
+            &["export", "--format", "json", "--curves"],
+        ] {
+            let run = dir.sweep(args);
+            refused(&run);
+            assert!(
+                run.stderr
+                    .starts_with("error: sweep.db: damaged sweep store: curve vdf of job 1: ")
+                    && run.stderr.ends_with(" (file left untouched)\n"),
+                "{run}"
+            );
+            assert!(run.stdout.is_empty(), "{run}");
+        }
+        assert!(!dir.file("w.svg").exists());
+        assert_eq!(std::fs::read(dir.file("sweep.db")).unwrap(), before);
+    }
+
+    #[test]
     fn bad_filters_jobs_and_targets_are_named() {
         let dir = Dir::new("named");
         dir.write("g.json", &grid("g", 100, 200, "0.1", 1));
@@ -306,7 +347,7 @@ mod refused {
         dir.ok(&["run", "--workers", "1"]);
         let before = std::fs::read(dir.file("sweep.db")).unwrap();
         std::fs::create_dir(dir.file("dir.svg")).unwrap();
-        let cases: [(&[&str], &str); 9] = [
+        let cases: [(&[&str], &str); 12] = [
             (
                 &["plot", "lambda", "--by", "mu", "-o", "dir.svg"],
                 "error: --output: dir.svg: is a directory\n",
@@ -338,6 +379,19 @@ mod refused {
             (
                 &["sim", "--target", "lambda=0.1", "--target", "lambda=0.2"],
                 "error: invalid value 'lambda=0.2' for --target: lambda has a target already\n",
+            ),
+            (
+                &["sim", "--phi", "1%"],
+                "error: invalid value '1%' for '--phi <PHI>': expected a number, got 1%\n",
+            ),
+            (
+                &["sim", "--cell-size", "big"],
+                "error: invalid value 'big' for '--cell-size <WIDTH>': expected a number of diameters or auto, got big\n",
+            ),
+            (
+                // N = 1000 at φ = 0.01: L = (1000π/0.06)^(1/3) = 37.411.
+                &["sim", "--cell-size", "40"],
+                "error: invalid value '40' for --cell-size: expected a number ≤ the box edge L = 37.411\n",
             ),
             (
                 &["query", "lambda", "--by", "mu", "--where", "vdf_reference=cels"],

@@ -285,3 +285,21 @@ fn the_series_give_the_energy_and_momentum_drift_against_run_time() {
     }
     assert!(last < -0.3, "the gas lost only {last} of its energy");
 }
+
+#[test]
+fn cell_size_auto_is_the_engines_choice() {
+    let run = |extra: &[&str]| {
+        let mut args = SMALL.to_vec();
+        args.extend_from_slice(extra);
+        let (code, out, err) = sim(&args);
+        assert_eq!(code, 0, "{err}");
+        without_wall(serde_json::from_str(&out).unwrap())
+    };
+    let chosen = run(&[]);
+    assert_eq!(run(&["--cell-size", "auto"]), chosen);
+    assert_eq!(run(&["--cell-size", "Auto"]), chosen);
+    // A width of its own is another grid (L = 11.62 here: 3 cells of 3.87).
+    let given = run(&["--cell-size", "3.5"]);
+    assert_eq!(given["run"]["cells_per_side"], 3);
+    assert_ne!(chosen["run"]["cells_per_side"], 3);
+}
