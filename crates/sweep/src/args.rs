@@ -76,7 +76,9 @@ pub struct RunArgs {
         long,
         value_name = "SECONDS",
         default_value_t = 30.0,
-        allow_negative_numbers = true, value_parser = number)]
+        allow_negative_numbers = true,
+        value_parser = number
+    )]
     pub checkpoint_every: f64,
     /// A running job whose heartbeat is older than this many seconds belongs to a dead
     /// process and is taken over. A finite number, at least 5; keep it well above the 1 s
@@ -85,7 +87,9 @@ pub struct RunArgs {
         long,
         value_name = "SECONDS",
         default_value_t = DEFAULT_STALE_AFTER,
-        allow_negative_numbers = true, value_parser = number)]
+        allow_negative_numbers = true,
+        value_parser = number
+    )]
     pub stale_after: f64,
     /// Attempts (starts, including takeovers after a crash) before a job is failed; a failed
     /// job with fewer attempts is retried, from its checkpoint.

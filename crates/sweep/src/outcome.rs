@@ -8,9 +8,9 @@
 //! drift statistic, NaN when it could not be computed) and `tc_fraction` (share of
 //! collisions made elastic by the TC model).
 
-use granular_engine::{Engine, Report, RESULTS_VERSION};
 use std::collections::BTreeMap;
 
+use granular_engine::{Engine, Report, RESULTS_VERSION};
 use granular_store::{Curve, JobId, JobRow, JobState, Scalar, SeriesPoint, Store};
 use serde::Deserialize;
 use serde_json::json;
