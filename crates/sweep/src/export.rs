@@ -184,9 +184,8 @@ fn curves_of(store: &granular_store::Store, job: JobId) -> Result<Value> {
     let mut out = Map::new();
     for c in store.curves(job)? {
         if c.name != RUN_CURVE {
-            // Checked as plot reads it; written out as stored.
-            outcome::StoredCurve::decode(store, job, &c)?;
-            out.insert(c.name, serde_json::from_str(&c.payload)?);
+            let curve = outcome::StoredCurve::decode(store, job, &c)?;
+            out.insert(c.name, serde_json::to_value(curve)?);
         }
     }
     Ok(Value::Object(out))

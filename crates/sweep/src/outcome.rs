@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 
 use granular_engine::{Engine, Report, RESULTS_VERSION};
 use granular_store::{Curve, JobId, JobRow, JobState, Scalar, SeriesPoint, Store};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use serde_json::json;
 
 use crate::error::UsageError;
@@ -132,7 +132,7 @@ pub fn run_curve(report: &Report) -> Curve {
 }
 
 /// A curve as the engine stores it (NaN as null).
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Serialize)]
 pub struct StoredCurve {
     /// Name of the abscissa.
     pub x_name: String,

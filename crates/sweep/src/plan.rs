@@ -274,8 +274,8 @@ pub fn read(path: &Path) -> Result<(String, Plan), UsageError> {
     let mut text = std::fs::read_to_string(path)
         .map_err(|e| UsageError(format!("{}: cannot read: {e}", path.display())))?;
     // A byte-order mark, which some editors put before UTF-8 text, is not JSON.
-    if let Some(rest) = text.strip_prefix('\u{feff}') {
-        text = rest.to_string();
+    if text.starts_with('\u{feff}') {
+        text.remove(0);
     }
     let plan = parse(&path.display().to_string(), &text)?;
     Ok((text, plan))
