@@ -344,7 +344,8 @@ impl Cells {
     #[inline(always)]
     pub fn heads_comoving(&self, c: [usize; 3], scan: Scan, s: Slide, mut f: impl FnMut(u32)) {
         let m = self.m;
-        let plan = self.comoving_plan(c, scan, s);
+        let mut spare = None;
+        let plan = self.comoving_plan_ref(c, scan, s, &mut spare);
         for span in &plan.rows[..plan.n_rows] {
             let ny = self.step(c[1], span.dy).0;
             for dz in plan.dz.0..=plan.dz.1 {
@@ -633,6 +634,20 @@ impl Cells {
     /// [`Cells::prepare_plans`] made for it, any other computed here.
     #[inline(always)]
     pub fn comoving_plan(&self, c: [usize; 3], scan: Scan, s: Slide) -> ComovingPlan {
+        let mut spare = None;
+        *self.comoving_plan_ref(c, scan, s, &mut spare)
+    }
+
+    /// [`Cells::comoving_plan`] without the copy of a plan from the table: a reference to
+    /// it, or to `spare`, where a plan not in the table is computed.
+    #[inline(always)]
+    pub fn comoving_plan_ref<'a>(
+        &'a self,
+        c: [usize; 3],
+        scan: Scan,
+        s: Slide,
+        spare: &'a mut Option<ComovingPlan>,
+    ) -> &'a ComovingPlan {
         if s.k == self.plans_k {
             let kind = match scan {
                 Scan::Full => 0,
@@ -641,10 +656,10 @@ impl Cells {
             };
             let at = (s.near.min(2) * PLAN_KINDS + kind) * self.m + c[0];
             if let Some(plan) = self.plans.get(at) {
-                return *plan;
+                return plan;
             }
         }
-        self.compute_plan(c, scan, s)
+        spare.insert(self.compute_plan(c, scan, s))
     }
 
     /// Makes the table of co-moving plans for slides of `k` columns (every `near`, scan and

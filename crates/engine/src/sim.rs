@@ -647,8 +647,11 @@ impl Engine {
         let now = self.now;
         if F == MOVING {
             // The runs of the co-moving plan of `scan` ([`Cells::comoving_plan`]).
-            let plan = self.cells.comoving_plan(c, scan, self.bnd.slide(now));
-            self.walk_comoving(i, ri, vi, c, &plan, matches!(scan, Scan::Full), best);
+            let mut spare = None;
+            let plan = self
+                .cells
+                .comoving_plan_ref(c, scan, self.bnd.slide(now), &mut spare);
+            self.walk_comoving(i, ri, vi, c, plan, matches!(scan, Scan::Full), best);
             return;
         }
         // The cells of a dilute gas are mostly empty, and a branch on whether a cell is would
