@@ -11,7 +11,9 @@
 //! that point, since they lay beyond the end when placed), so a list holds the keys of one
 //! bucket only. `Δ` is chosen so that a bucket holds about two events, so the earliest event
 //! of the current bucket is found by a linear scan of its list, and remembered until it, or a
-//! key placed before it, changes. Keys at or before the current bucket join it. Every
+//! key placed before it, changes; the scan remembers the second earliest too, which becomes
+//! the earliest when that leaves (the popped sphere takes a new key at every event), so
+//! about every other event finds the earliest without a scan. Keys at or before the current bucket join it. Every
 //! placement uses the same `b(t)`, which is monotone in `t`, so the calendar pops exactly the
 //! order a global heap would. [`HeapQueue`] is such a global indexed binary heap, and
 //! [`ReferenceQueue`] the slow, exact version (a linear scan) that both are tested against.
@@ -73,6 +75,9 @@ pub struct EventQueue {
     empty_run: usize,
     /// The earliest `(key, sphere)` of the current bucket, when known.
     min: Option<(f64, u32)>,
+    /// The earliest of the current bucket after `min`, when known (only while `min` is): it
+    /// becomes `min` when that leaves, so that the next event needs no scan of the bucket.
+    second: Option<(f64, u32)>,
     /// True until the current bucket has been scanned once (its events are then counted).
     fresh: bool,
     /// Buckets advanced and events they brought since the last check of the width.
@@ -173,6 +178,7 @@ impl EventQueue {
         self.cur = 0;
         self.empty_run = 0;
         self.min = None;
+        self.second = None;
         self.fresh = true;
         self.advanced = 0;
         self.moved = 0;
@@ -244,7 +250,12 @@ impl EventQueue {
         if b == self.cur {
             if let Some(m) = self.min {
                 if less((t, i), m) {
+                    self.second = Some(m);
                     self.min = Some((t, i));
+                } else if let Some(s) = self.second {
+                    if less((t, i), s) {
+                        self.second = Some((t, i));
+                    }
                 }
             }
         }
@@ -329,20 +340,28 @@ impl EventQueue {
             // sphere)` orders as one 96-bit integer: one comparison, and selects (which of
             // two random keys is earlier is a coin toss for a branch; on the `f64`s the
             // compiler made one).
+            // The second earliest is kept too: when the earliest leaves, it is the earliest.
+            use std::hint::select_unpredictable as select;
             let order = |k: u64, p: u32| (u128::from(k) << 32) | u128::from(p);
-            let mut best = (self.node[p as usize].key.to_bits(), p);
-            let mut count = 0u32;
+            let mut best = order(self.node[p as usize].key.to_bits(), p);
+            let mut second = u128::MAX;
+            let mut count = 1u32;
+            p = self.node[p as usize].next;
             while p != NONE {
-                let kp = self.node[p as usize].key.to_bits();
-                let earlier = order(kp, p) < order(best.0, best.1);
-                best = std::hint::select_unpredictable(earlier, (kp, p), best);
+                let x = order(self.node[p as usize].key.to_bits(), p);
+                let (before_best, before_second) = (x < best, x < second);
+                second = select(before_best, best, select(before_second, x, second));
+                best = select(before_best, x, best);
                 count += 1;
                 p = self.node[p as usize].next;
             }
             // Counted once per bucket, without a branch.
             self.moved += count * u32::from(self.fresh);
             self.fresh = false;
-            self.min = Some((f64::from_bits(best.0), best.1));
+            let key = |x: u128| (f64::from_bits((x >> 32) as u64), x as u32);
+            self.min = Some(key(best));
+            // (No entry orders as `u128::MAX`: its sphere would be `NONE`.)
+            self.second = (second != u128::MAX).then(|| key(second));
         }
     }
 
@@ -469,7 +488,9 @@ impl EventQueue {
         );
         if let Some(m) = self.min {
             if m.1 == i {
-                self.min = None;
+                self.min = self.second.take();
+            } else if self.second.is_some_and(|s| s.1 == i) {
+                self.second = None;
             }
         }
         self.unlink(i);
