@@ -681,6 +681,12 @@ impl Engine {
             if le != 0 {
                 self.walk_across(i, ri, vi, c, scan, le, best);
             }
+        } else if F == LAB && scan == Scan::EpochColumn && self.cells.m() >= 2 {
+            // The epoch column lies across the sheared face, above the top row: the top row
+            // sees it through the Lees–Edwards image, the other rows have none.
+            if c[1] + 1 == self.cells.m() {
+                self.walk_across(i, ri, vi, c, scan, 1, best);
+            }
         } else {
             self.cells
                 .for_each_neighbour_general(c, scan, &self.bnd, now, |cell, shift, svx| {
@@ -1763,8 +1769,9 @@ mod tests {
 
     /// The fast walks (interior offsets, the ghost layer at periodic faces, and at the rows
     /// next to the sheared faces the ghost-layer offsets on one side and the Lees–Edwards row
-    /// across) find, for every sphere and every scan, the same earliest collision as the
-    /// general walk, which visits each cell's list in order: with shear, as its offset passes
+    /// across, which also serves the epoch column) find, for every sphere and every scan, the
+    /// same earliest collision as the general walk, which visits each cell's list in order:
+    /// with shear, as its offset passes
     /// several cell widths, and without. Dense cells of one diameter put several spheres in a
     /// cell, so the further spheres of the cells are tried too.
     #[test]
@@ -1772,7 +1779,10 @@ mod tests {
         let faces = [-1i8, 1]
             .into_iter()
             .flat_map(|dir| (0..3).map(move |dim| Scan::Face { dim, dir }));
-        let scans: Vec<Scan> = std::iter::once(Scan::Full).chain(faces).collect();
+        let scans: Vec<Scan> = [Scan::Full, Scan::EpochColumn]
+            .into_iter()
+            .chain(faces)
+            .collect();
         let cases = [
             (400, 0.05, None, 1.0),
             (300, 0.2, Some(1.0), 1.0),
