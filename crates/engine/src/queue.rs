@@ -12,10 +12,10 @@
 //! bucket only. `Δ` is chosen so that a bucket holds about two events, so the earliest event
 //! of the current bucket is found by a linear scan of its list, and remembered until it, or a
 //! key placed before it, changes; the scan remembers the second earliest too, which becomes
-//! the earliest when that leaves (the popped sphere takes a new key at every event), so
-//! about every other event finds the earliest without a scan. Keys at or before the current bucket join it. Every
-//! placement uses the same `b(t)`, which is monotone in `t`, so the calendar pops exactly the
-//! order a global heap would. [`HeapQueue`] is such a global indexed binary heap, and
+//! the earliest when that leaves (the popped sphere takes a new key at every event), so about
+//! every other event finds the earliest without a scan. Keys at or before the current bucket
+//! join it. Every placement uses the same `b(t)`, which is monotone in `t`, so the calendar
+//! pops exactly the order a global heap would. [`HeapQueue`] is such a global indexed binary heap, and
 //! [`ReferenceQueue`] the slow, exact version (a linear scan) that both are tested against.
 
 const NONE: u32 = u32::MAX;

@@ -1771,9 +1771,9 @@ mod tests {
     /// next to the sheared faces the ghost-layer offsets on one side and the Lees–Edwards row
     /// across, which also serves the epoch column) find, for every sphere and every scan, the
     /// same earliest collision as the general walk, which visits each cell's list in order:
-    /// with shear, as its offset passes
-    /// several cell widths, and without. Dense cells of one diameter put several spheres in a
-    /// cell, so the further spheres of the cells are tried too.
+    /// with shear, as its offset passes several cell widths, and without. Dense cells of one
+    /// diameter put several spheres in a cell, so the further spheres of the cells are tried
+    /// too.
     #[test]
     fn fast_walks_find_what_the_general_walk_finds() {
         let faces = [-1i8, 1]
