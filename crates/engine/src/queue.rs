@@ -15,8 +15,9 @@
 //! the earliest when that leaves (the popped sphere takes a new key at every event), so about
 //! every other event finds the earliest without a scan. Keys at or before the current bucket
 //! join it. Every placement uses the same `b(t)`, which is monotone in `t`, so the calendar
-//! pops exactly the order a global heap would. [`HeapQueue`] is such a global indexed binary heap, and
-//! [`ReferenceQueue`] the slow, exact version (a linear scan) that both are tested against.
+//! pops exactly the order a global heap would. [`HeapQueue`] is such a global indexed binary
+//! heap, and [`ReferenceQueue`] the slow, exact version (a linear scan) that both are tested
+//! against.
 
 const NONE: u32 = u32::MAX;
 
