@@ -470,7 +470,7 @@ impl Cells {
     /// the padded offsets of the cells of `scan` in the rows that are not across the face, and
     /// which face the scan also looks across: `+1` for the top row (whose row above is the
     /// bottom one, through the Lees–Edwards image), `−1` for the bottom row, `0` when the scan
-    /// does not reach across. `None` for other cells and scans.
+    /// does not reach across. `None` for other cells.
     #[inline(always)]
     pub fn sheared_row_offsets(
         &self,
@@ -498,7 +498,9 @@ impl Cells {
                 Offsets::Face6(&self.padded_face_sheared[s][dim / 2][usize::from(dir > 0)]),
                 side,
             ),
-            Scan::EpochColumn => return None,
+            // The epoch column lies across the top face only: the top row sees it through
+            // the Lees–Edwards image, the bottom row has none.
+            Scan::EpochColumn => (Offsets::Empty, i8::from(side > 0)),
         };
         let pm = self.m + 2;
         let base = ((c[2] + 1) * pm + c[1] + 1) * pm + c[0] + 1;

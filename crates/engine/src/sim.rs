@@ -676,16 +676,11 @@ impl Engine {
             self.cells.sheared_row_offsets(c, scan).filter(|_| F == LAB)
         {
             // A row next to a sheared face: the rows on this side through the ghost layer,
-            // the row across through the Lees–Edwards image.
+            // the row across through the Lees–Edwards image (the epoch column: that row
+            // alone).
             self.walk_padded_any(i, ri, vi, base, offsets, best);
             if le != 0 {
                 self.walk_across(i, ri, vi, c, scan, le, best);
-            }
-        } else if F == LAB && scan == Scan::EpochColumn && self.cells.m() >= 2 {
-            // The epoch column lies across the sheared face, above the top row: the top row
-            // sees it through the Lees–Edwards image, the other rows have none.
-            if c[1] + 1 == self.cells.m() {
-                self.walk_across(i, ri, vi, c, scan, 1, best);
             }
         } else {
             self.cells

@@ -1,7 +1,7 @@
 //! What a job writes to the store, from the engine's [`Report`]: one scalar per scalar
 //! observable, the diagnostic scalars, one series row per scalar observable and per
-//! conservation check per synchronisation point, the engine's curves (VDFs, profiles, g(r), … as JSON), and the
-//! `run` curve with the rest of the report.
+//! conservation check per synchronisation point, the engine's curves (VDFs, profiles, g(r), …
+//! as JSON), and the `run` curve with the rest of the report.
 //!
 //! The store keeps no result metadata but the estimators' version, so the steady-state flag
 //! is the scalar `steady` (1 or 0, no error bar), next to `drift_z` (the engine's half-run
