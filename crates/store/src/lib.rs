@@ -238,14 +238,18 @@ impl Store {
         self.conn.is_readonly(MAIN_DB).unwrap_or(false)
     }
 
-    /// Checks every page of the file with `PRAGMA quick_check`, and every value against the
-    /// type its column holds (text where a number belongs, a negative standard error…),
-    /// without writing: corrupt pages or values are a [`StoreError::Damaged`] naming the
-    /// first problem. Reads the whole file, so it
-    /// takes about as long as reading the file from disk (the page cache makes repeats cheap).
+    /// Checks every page of the file and every index against its table with `PRAGMA
+    /// integrity_check` (an index that lost a row would let a second job take the hash, the
+    /// identity, of one it no longer finds), every reference to a job or a sweep with `PRAGMA
+    /// foreign_key_check`, and every value against the type its column holds (text where a
+    /// number belongs, a negative standard error…), without writing: a problem is a
+    /// [`StoreError::Damaged`] naming the first one. Reads the whole file, so it takes about
+    /// as long as reading the file from disk (the page cache makes repeats cheap): 0.04 s for
+    /// a store of 84 done jobs with their series and curves (15 MB), 0.4 s for one of 10^5
+    /// planned jobs (54 MB), where `quick_check` (pages only) took 0.03 s and 0.2 s.
     pub fn check_integrity(&self) -> Result<()> {
         let rows = || -> rusqlite::Result<Vec<String>> {
-            let mut stmt = self.conn.prepare("PRAGMA quick_check")?;
+            let mut stmt = self.conn.prepare("PRAGMA integrity_check")?;
             let rows = stmt.query_map([], |r| r.get::<_, String>(0))?;
             rows.collect()
         };
@@ -255,6 +259,10 @@ impl Store {
         };
         match rows() {
             Ok(rows) if rows.len() == 1 && rows[0] == "ok" => {
+                self.check_references().map_err(|e| match e {
+                    StoreError::Sqlite(e) => open_error(&self.path, e),
+                    other => other,
+                })?;
                 migrations::check_values(&self.conn, &self.path)
             }
             Ok(rows) => {
@@ -281,6 +289,29 @@ impl Store {
             }
             Err(e) => Err(open_error(&self.path, e)),
         }
+    }
+
+    /// `PRAGMA foreign_key_check`: a row that names a job or a sweep the store does not hold
+    /// (written with the references unchecked, or left by a damaged page) is
+    /// [`StoreError::Damaged`], naming the table and the one it refers to.
+    fn check_references(&self) -> Result<()> {
+        let mut stmt = self.conn.prepare("PRAGMA foreign_key_check")?;
+        let mut rows =
+            stmt.query_map([], |r| Ok((r.get::<_, String>(0)?, r.get::<_, String>(2)?)))?;
+        let Some((table, parent)) = rows.next().transpose()? else {
+            return Ok(());
+        };
+        let more = rows.count();
+        let reason =
+            format!("a row of {table} refers to a row of {parent} that the store does not hold");
+        Err(StoreError::Damaged {
+            path: self.path.clone(),
+            reason: if more == 0 {
+                reason
+            } else {
+                format!("{reason} (and {more} more such rows)")
+            },
+        })
     }
 }
 

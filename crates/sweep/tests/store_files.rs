@@ -202,6 +202,77 @@ fn a_store_with_a_corrupt_page_is_refused_with_its_name() {
     assert_all_refused(&dir, &commands, "damaged sweep store: ");
 }
 
+/// The page of a table or index `name` of the store in `dir`: its number and size.
+fn page_of(dir: &Dir, name: &str) -> (usize, usize) {
+    let raw = dir.raw();
+    let page_size: usize = raw
+        .pragma_query_value(None, "page_size", |r| r.get(0))
+        .unwrap();
+    let root: usize = raw
+        .query_row(
+            "SELECT rootpage FROM sqlite_master WHERE name = ?1",
+            [name],
+            |r| r.get(0),
+        )
+        .unwrap();
+    (root, page_size)
+}
+
+/// An index that lost track of its table, every page sound: the index of the jobs' hashes
+/// (their identity) taken, page for page, from a store of two other jobs, so that it names
+/// hashes the table does not hold and none of those it does. Read, the store would answer as
+/// usual; planned again, it would take a job it holds for a new one and store the scene twice
+/// under one identity. Every command refuses it, plan included.
+#[test]
+fn a_store_whose_index_disagrees_with_its_table_is_refused() {
+    let dir = planned("store-files-index");
+    let other = Dir::new("store-files-index-other");
+    other.write("g.json", &grid("g", 100, 400, "0.2, 2", 1));
+    other.ok(&["plan", "g.json"]);
+    let index = "sqlite_autoindex_jobs_1";
+    let (root, size) = page_of(&dir, index);
+    assert_eq!(page_of(&other, index), (root, size), "the same layout");
+    let start = (root - 1) * size;
+    let mut file = bytes(&dir);
+    let theirs = bytes(&other);
+    assert_ne!(file[start..start + size], theirs[start..start + size]);
+    file[start..start + size].copy_from_slice(&theirs[start..start + size]);
+    std::fs::write(dir.file("sweep.db"), &file).unwrap();
+    // Every page is sound: only the index's rows are wrong.
+    let quick: String = dir
+        .raw()
+        .query_row("PRAGMA quick_check", [], |r| r.get(0))
+        .unwrap();
+    assert_eq!(quick, "ok");
+    let mut commands = EXISTING.to_vec();
+    commands.push(&["plan", "g.json"]);
+    assert_all_refused(&dir, &commands, &format!("missing from index {index}"));
+}
+
+/// A membership of a sweep that names a job the store does not hold (written with the
+/// references unchecked): refused by every command, naming the tables.
+#[test]
+fn a_store_with_a_reference_to_a_missing_job_is_refused() {
+    let dir = planned("store-files-reference");
+    let raw = dir.raw();
+    raw.pragma_update(None, "foreign_keys", false).unwrap();
+    raw.execute(
+        "INSERT INTO sweep_jobs (sweep_id, job_id) VALUES (1, 99)",
+        [],
+    )
+    .unwrap();
+    raw.pragma_update(None, "wal_checkpoint", "TRUNCATE")
+        .unwrap();
+    drop(raw);
+    let mut commands = EXISTING.to_vec();
+    commands.push(&["plan", "g.json"]);
+    assert_all_refused(
+        &dir,
+        &commands,
+        "damaged sweep store: a row of sweep_jobs refers to a row of jobs that the store does not hold",
+    );
+}
+
 /// A store in a directory that does not exist: plan names the missing directory (and creates
 /// nothing), the reading commands say there is no store.
 #[test]
