@@ -147,6 +147,18 @@ impl StoreError {
         }
     }
 
+    /// Whether another connection held the store's lock past the busy timeout, for the
+    /// errors that wrap an SQLite error: the run is at fault (it may try again), not the file.
+    pub fn is_locked(&self) -> bool {
+        match self {
+            StoreError::Open { cause, .. } | StoreError::Sqlite(cause) => matches!(
+                cause.sqlite_error_code(),
+                Some(rusqlite::ErrorCode::DatabaseBusy | rusqlite::ErrorCode::DatabaseLocked)
+            ),
+            _ => false,
+        }
+    }
+
     /// Whether SQLite found the file corrupt (or no database at all), for the errors that wrap
     /// an SQLite error: the file is at fault rather than the run.
     pub fn is_corrupt_file(&self) -> bool {

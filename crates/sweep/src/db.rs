@@ -2,9 +2,12 @@
 //! application's database, a newer schema, an empty file where a store must exist, a damaged
 //! store) turned into usage errors: one line naming the file, exit 2, the file untouched.
 //!
-//! Every command also refuses a store with corrupt pages (`PRAGMA quick_check`, which reads
-//! every page once: a reading command would otherwise answer from what it can still read, a
-//! query over a damaged `jobs` table with "0 done jobs"); a store stays small, since the
+//! Every command also refuses a store with corrupt pages, an index that disagrees with its
+//! table, or a reference to a job that is not there (`PRAGMA integrity_check` and
+//! `foreign_key_check`, which read every page once: a reading command would otherwise answer
+//! from what it can still read, a query over a damaged `jobs` table with "0 done jobs", and a
+//! plan would add a second job of a hash the damaged index no longer finds); a store stays
+//! small, since the
 //! checkpoints of finished jobs are deleted. The commands that write (`plan`, `run`) also
 //! refuse a store they cannot write to; the others read it. An SQLite error met later is
 //! named with the file by `main` ([`store_failure`]).
@@ -142,6 +145,9 @@ fn classify(e: StoreError) -> anyhow::Error {
         | StoreError::NotAStore { .. }
         | StoreError::NewerSchema { .. }
         | StoreError::Damaged { .. } => e.to_string(),
+        // Another program holding the store's lock past the busy timeout is not bad input:
+        // the same store opens once it lets go (exit 1, as for a lock met later).
+        StoreError::Open { .. } if e.is_locked() => return e.into(),
         StoreError::Open { .. } => {
             let cause = e.sqlite_message().unwrap_or_default();
             format!("{e}: {cause}")

@@ -718,12 +718,20 @@ error: 1 job failed after 2 attempts; see `sweep status` (`sweep run --max-attem
         wait_for_checkpoint(&store);
         let lock = dir.raw();
         lock.execute_batch("BEGIN IMMEDIATE").unwrap();
+        // A plan meanwhile cannot open the store for writing: not bad input, exit 1.
+        let plan = dir.spawn(&["plan", "g.json"]);
         std::thread::sleep(granular_store::BUSY_TIMEOUT + std::time::Duration::from_secs(3));
         lock.execute_batch("COMMIT").unwrap();
         let run = util::finish(child, &args);
         assert_eq!(run.code, Some(1), "{run}");
         assert!(run.stderr.contains("database is locked"), "{run}");
         assert!(run.stderr.contains("note: 1 job released"), "{run}");
+        let plan = util::finish(plan, &["plan", "g.json"]);
+        assert_eq!(plan.code, Some(1), "{plan}");
+        assert_eq!(
+            plan.stderr, "error: sweep.db: database is locked\n",
+            "{plan}"
+        );
         let job = &util::jobs(&store)[0];
         assert_eq!((job.state, job.attempts), (JobState::Pending, 1), "{run}");
     }
