@@ -19,11 +19,16 @@ const CALIBRATION_N: usize = 1000;
 /// Length of a calibration run, collisions per particle.
 const CALIBRATION_CPP: f64 = 100.0;
 
+/// Most calibration runs of one density: its first, middle and last job.
+const CALIBRATIONS_PER_DENSITY: usize = 3;
+
 /// A measured speed of one worker.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Speed {
     /// Collisions per wall second of one worker.
     pub collisions_per_s: f64,
+    /// Calibration runs behind it.
+    pub runs: usize,
     /// What it was measured on, e.g. `a 0.2 s calibration run`.
     pub source: String,
 }
@@ -115,9 +120,30 @@ pub fn own_speed(row: &JobRow, scene: &Scene) -> Option<f64> {
     (c > 0.0 && row.wall_s > 0.0).then(|| c / row.wall_s)
 }
 
-/// Times a short run of `scene` (at most [`CALIBRATION_N`] spheres, [`CALIBRATION_CPP`]
-/// collisions per particle); `None` if that scene cannot run.
-pub fn calibrate(scene: &Scene) -> Option<Speed> {
+/// Times short runs of `scenes` (at most [`CALIBRATION_N`] spheres, [`CALIBRATION_CPP`]
+/// collisions per particle each): their collisions over their wall time together, the pace
+/// of a worker that runs them all; `None` if one cannot run.
+pub fn calibrate(scenes: &[&Scene]) -> Option<Speed> {
+    let (mut collisions, mut wall) = (0.0, 0.0);
+    for scene in scenes {
+        let (c, w) = calibration_run(scene)?;
+        (collisions, wall) = (collisions + c, wall + w);
+    }
+    (wall > 0.0).then(|| Speed {
+        collisions_per_s: collisions / wall,
+        runs: scenes.len(),
+        source: {
+            let took = fmt_duration(wall);
+            match scenes.len() {
+                1 => format!("{} {took} calibration run", article(&took)),
+                k => format!("{k} calibration runs ({took})"),
+            }
+        },
+    })
+}
+
+/// The collisions and wall seconds of a calibration run of `scene`; `None` if it cannot run.
+fn calibration_run(scene: &Scene) -> Option<(f64, f64)> {
     let mut s = scene.clone();
     s.n = s.n.min(CALIBRATION_N);
     s.collisions = CALIBRATION_CPP;
@@ -132,27 +158,42 @@ pub fn calibrate(scene: &Scene) -> Option<Speed> {
     let start = Instant::now();
     let mut engine = Engine::new(&s).ok()?;
     engine.run().ok()?;
-    let wall = start.elapsed().as_secs_f64();
-    (wall > 0.0).then(|| Speed {
-        collisions_per_s: engine.collisions() as f64 / wall,
-        source: {
-            let took = fmt_duration(wall);
-            format!("{} {took} calibration run", article(&took))
-        },
-    })
+    Some((engine.collisions() as f64, start.elapsed().as_secs_f64()))
 }
 
-/// The speed of `scene`'s density from `runs`, the calibration runs of an estimate (one per
-/// φ): that of the density's run if there is one, else of a new run of `scene`, kept in
-/// `runs`; `None` if that run fails.
-pub fn calibrated_speed(runs: &mut Vec<(f64, Speed)>, scene: &Scene) -> Option<f64> {
+/// The speed of `scene`'s density from `runs`, the calibrations of an estimate (one per φ):
+/// that of the density's if there is one, else of new runs, kept in `runs`, of the first,
+/// middle and last of the scenes of `all` (the estimate's jobs, in order) at that density,
+/// since the cost of a collision varies along a grid too (an inelastic collapse at e = 0 runs
+/// ~10 times as fast as e = 0.9); `None` if a run fails.
+pub fn calibrated_speed<'a>(
+    runs: &mut Vec<(f64, Speed)>,
+    scene: &Scene,
+    all: impl Iterator<Item = &'a Scene>,
+) -> Option<f64> {
     if let Some((_, s)) = runs.iter().find(|(phi, _)| *phi == scene.phi) {
         return Some(s.collisions_per_s);
     }
-    let speed = calibrate(scene)?;
+    let same: Vec<&Scene> = all.filter(|s| s.phi == scene.phi).collect();
+    let picked = spread(&same, CALIBRATIONS_PER_DENSITY);
+    let speed = calibrate(if picked.is_empty() {
+        std::slice::from_ref(&scene)
+    } else {
+        &picked
+    })?;
     let rate = speed.collisions_per_s;
     runs.push((scene.phi, speed));
     Some(rate)
+}
+
+/// At most `k` of `items` spread over them: the first, the last and, between, those at even
+/// steps (all of them when there are at most `k`).
+fn spread<T: Copy>(items: &[T], k: usize) -> Vec<T> {
+    let n = items.len();
+    if n <= k {
+        return items.to_vec();
+    }
+    (0..k).map(|i| items[i * (n - 1) / (k - 1)]).collect()
 }
 
 /// Speeds for an estimate's text: one, or the lowest to the highest.
@@ -171,7 +212,10 @@ pub fn calibration_text(calibrated: &[(f64, Speed)]) -> Option<String> {
     match calibrated {
         [] => None,
         [(_, one)] => Some(one.source.clone()),
-        many => Some(format!("{} calibration runs, one per φ", many.len())),
+        many => Some(format!(
+            "{} calibration runs, up to {CALIBRATIONS_PER_DENSITY} per φ",
+            many.iter().map(|(_, s)| s.runs).sum::<usize>()
+        )),
     }
 }
 
@@ -271,6 +315,15 @@ mod tests {
         );
     }
 
+    /// The calibrations of a density: its first job, its last, and one between.
+    #[test]
+    fn calibrations_spread_over_the_jobs_of_a_density() {
+        assert_eq!(spread(&[0, 1, 2, 3, 4, 5, 6], 3), [0, 3, 6]);
+        assert_eq!(spread(&[0, 1, 2, 3], 3), [0, 1, 3]);
+        assert_eq!(spread(&[0, 1], 3), [0, 1]);
+        assert!(spread::<u8>(&[], 3).is_empty());
+    }
+
     /// Jobs go to the worker free first, in their order: a long job last keeps one worker
     /// busy after the other is done, one first does not.
     #[test]
@@ -327,9 +380,13 @@ mod tests {
     fn a_calibration_run_measures_a_speed() {
         let mut scene = Scene::new(5000, 0.01, 0.9, 0.0, 0.1);
         scene.collisions = 20_000.0;
-        let speed = calibrate(&scene).expect("the scene runs");
+        let speed = calibrate(&[&scene]).expect("the scene runs");
         assert!(speed.collisions_per_s > 0.0);
-        assert!(speed.source.contains("calibration"), "{}", speed.source);
+        assert_eq!(speed.runs, 1);
+        assert!(speed.source.ends_with(" calibration run"), "{}", speed.source);
+        let two = calibrate(&[&scene, &scene]).expect("the scene runs");
+        assert_eq!(two.runs, 2);
+        assert!(two.source.starts_with("2 calibration runs ("), "{}", two.source);
     }
 
     /// The paper's Figs. 7–12: distributions about the means of 8³ cells, ~15 spheres each at
@@ -340,7 +397,7 @@ mod tests {
         scene.vdf_reference = granular_engine::params::VdfReference::Cells;
         scene.stat_cells = 8;
         scene.validate().unwrap();
-        let speed = calibrate(&scene).expect("the scene runs");
+        let speed = calibrate(&[&scene]).expect("the scene runs");
         assert!(speed.collisions_per_s > 0.0);
     }
 }

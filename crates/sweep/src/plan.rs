@@ -363,7 +363,8 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
             continue;
         }
         largest_calibrated = largest_calibrated.max(scene.n);
-        let Some(rate) = cost::calibrated_speed(&mut calibrated, scene) else {
+        let all = left.iter().map(|(s, _)| s);
+        let Some(rate) = cost::calibrated_speed(&mut calibrated, scene, all) else {
             writeln!(
                 std::io::stdout(),
                 "left to run: {jobs}, {} collisions (speed unknown: the calibration run of {} \

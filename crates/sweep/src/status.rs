@@ -201,8 +201,10 @@ fn throughput(jobs: &[JobRow], gone: &[(JobId, f64)]) -> String {
     // Before any job has run, a short calibration run per density, as `sweep plan` measures.
     let mut calibrated = Vec::new();
     if overall.is_none() {
-        for job in &mut left {
-            job.speed = cost::calibrated_speed(&mut calibrated, &job.scene);
+        for k in 0..left.len() {
+            let all = left.iter().map(|j| &j.scene);
+            let speed = cost::calibrated_speed(&mut calibrated, &left[k].scene, all);
+            left[k].speed = speed;
         }
     }
     let running = left.iter().filter(|j| j.running).count();

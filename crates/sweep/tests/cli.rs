@@ -135,7 +135,8 @@ mod plan {
         );
         assert!(
             lines[1].starts_with("left to run: 6 jobs, 1.20e5 collisions, about ")
-                && lines[1].ends_with(" calibration run"),
+                && lines[1].contains(" measured on 3 calibration runs (")
+                && lines[1].ends_with(')'),
             "{first}"
         );
         let jobs = util::jobs(&dir.store());
@@ -169,7 +170,7 @@ mod plan {
         let line = out.stdout.lines().nth(1).unwrap_or_default();
         assert!(
             line.starts_with("left to run: 4 jobs, 8.00e4 collisions, about ")
-                && line.contains(" collisions/s measured on 2 calibration runs, one per φ"),
+                && line.contains(" collisions/s measured on 4 calibration runs, up to 3 per φ"),
             "{out}"
         );
     }
@@ -521,13 +522,14 @@ b         1        1        0     0       0
 ",
             table,
         );
-        // No job has run: the time left comes, as `plan` gives it, from a calibration run of
-        // the jobs' density (its speed is this machine's, so only the form is checked).
+        // No job has run: the time left comes, as `plan` gives it, from calibration runs of
+        // the jobs of each density (their speed is this machine's, so only the form is
+        // checked).
         assert!(
             left.starts_with("left: 3 jobs, 6.00e4 collisions, about ")
                 && left.contains(" of CPU time (")
-                && left.contains(" collisions/s measured on a")
-                && left.ends_with(" calibration run\n")
+                && left.contains(" collisions/s measured on 3 calibration runs (")
+                && left.ends_with(")\n")
                 && left.lines().count() == 1,
             "{run}"
         );
