@@ -383,10 +383,18 @@ mod tests {
         let speed = calibrate(&[&scene]).expect("the scene runs");
         assert!(speed.collisions_per_s > 0.0);
         assert_eq!(speed.runs, 1);
-        assert!(speed.source.ends_with(" calibration run"), "{}", speed.source);
+        assert!(
+            speed.source.ends_with(" calibration run"),
+            "{}",
+            speed.source
+        );
         let two = calibrate(&[&scene, &scene]).expect("the scene runs");
         assert_eq!(two.runs, 2);
-        assert!(two.source.starts_with("2 calibration runs ("), "{}", two.source);
+        assert!(
+            two.source.starts_with("2 calibration runs ("),
+            "{}",
+            two.source
+        );
     }
 
     /// The paper's Figs. 7–12: distributions about the means of 8³ cells, ~15 spheres each at

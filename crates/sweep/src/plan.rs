@@ -92,8 +92,12 @@ pub fn expand(raw: &RawGrid) -> Result<Plan, String> {
         let mut obj = reference.clone();
         obj.insert(e.field.clone(), e.value.clone());
         if let Err(err) = to_scene(&obj)?.validate() {
-            if let Some(msg) = at_entry(&err, &[e]) {
-                return Err(msg);
+            // A range that names another list (`discard` below `collisions`) may hold with
+            // that list's other values: the grid point that breaks it is named below.
+            if other_lists_named(&err, raw).is_empty() {
+                if let Some(msg) = at_entry(&err, &[e]) {
+                    return Err(msg);
+                }
             }
         }
     }
@@ -244,14 +248,27 @@ fn at_entry(err: &SceneError, entries: &[&Entry]) -> Option<String> {
 /// (`discard` is checked against `collisions`: a base `discard` refused against the first of
 /// a list of `collisions` says which).
 fn with_lists_named(msg: String, err: &SceneError, raw: &RawGrid) -> String {
+    let named: Vec<String> = other_lists_named(err, raw)
+        .into_iter()
+        .map(|e| format!("{}={} of {}", e.field, e.shown(), e.path))
+        .collect();
+    if named.is_empty() {
+        msg
+    } else {
+        format!("{msg} (with {})", named.join(", "))
+    }
+}
+
+/// The first entries of the lists, other than that of the offending field, that a range
+/// error names (`discard`'s range names `collisions`).
+fn other_lists_named<'a>(err: &SceneError, raw: &'a RawGrid) -> Vec<&'a Entry> {
     let SceneError::OutOfRange {
         field, expected, ..
     } = err
     else {
-        return msg;
+        return Vec::new();
     };
-    let named: Vec<String> = raw
-        .axes
+    raw.axes
         .iter()
         .map(|a| &a[0])
         .filter(|e| e.field != *field)
@@ -260,13 +277,7 @@ fn with_lists_named(msg: String, err: &SceneError, raw: &RawGrid) -> String {
                 .split(|c: char| !(c.is_alphanumeric() || c == '_'))
                 .any(|w| w == e.field)
         })
-        .map(|e| format!("{}={} of {}", e.field, e.shown(), e.path))
-        .collect();
-    if named.is_empty() {
-        msg
-    } else {
-        format!("{msg} (with {})", named.join(", "))
-    }
+        .collect()
 }
 
 /// Reads, checks and expands a grid file; errors are usage errors naming the file.
