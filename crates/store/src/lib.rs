@@ -159,9 +159,13 @@ impl Store {
                 return Ok(store);
             }
         }
-        // A writer that closed meanwhile may have left it unshared: then once more, as is.
+        // A writer that closed meanwhile may have left it unshared: then once more, as is. So
+        // too for a file this process may write in a directory it may not, where SQLite
+        // cannot make the WAL index (`-shm`) a read needs: with none there, nobody is writing.
         match Store::init(conn, path.to_path_buf(), create) {
-            Err(e) if !tried && nothing_to_share(path) => {
+            Err(e)
+                if !tried && (nothing_to_share(path) || (no_index_here(&e) && unshared(path))) =>
+            {
                 Store::open_immutable(path).map_err(|_| e)
             }
             other => other,
@@ -318,15 +322,33 @@ impl Store {
 /// Whether `path` is a store file this process cannot write, with no WAL index beside it and
 /// nothing in its WAL: then nobody is writing it, and it may be read as immutable.
 fn nothing_to_share(path: &Path) -> bool {
+    // Opening for writing (no truncation, no creation) changes nothing in the file.
+    let writable = std::fs::OpenOptions::new().write(true).open(path).is_ok();
+    unshared(path) && !writable
+}
+
+/// Whether `path` is a file with no WAL index beside it and nothing in its WAL: nobody has it
+/// open.
+fn unshared(path: &Path) -> bool {
     let beside = |suffix: &str| {
         let mut p = path.as_os_str().to_owned();
         p.push(suffix);
         PathBuf::from(p)
     };
     let wal_empty = std::fs::metadata(beside("-wal")).map_or(true, |m| m.len() == 0);
-    // Opening for writing (no truncation, no creation) changes nothing in the file.
-    let writable = std::fs::OpenOptions::new().write(true).open(path).is_ok();
-    path.is_file() && !beside("-shm").exists() && wal_empty && !writable
+    path.is_file() && !beside("-shm").exists() && wal_empty
+}
+
+/// Whether opening failed as it does where SQLite may not create the files beside the store
+/// (its WAL and WAL index): the directory is not this process's to write.
+fn no_index_here(e: &StoreError) -> bool {
+    let StoreError::Open { cause, .. } = e else {
+        return false;
+    };
+    matches!(
+        cause.sqlite_error_code(),
+        Some(rusqlite::ErrorCode::ReadOnly | rusqlite::ErrorCode::CannotOpen)
+    )
 }
 
 /// `path` as the path of an SQLite URI: `%`, `?` and `#` escaped, a relative one from `./`,

@@ -83,7 +83,8 @@ pub fn store_failure(path: &Path, e: &anyhow::Error) -> Option<(String, bool)> {
 fn refuse_read_only(store: &Store) -> Result<()> {
     if store.is_read_only() {
         return Err(UsageError(format!(
-            "{}: store is read-only (cannot write to it; file left untouched)",
+            "{}: store is read-only (this process cannot write to it, or to its directory; \
+             file left untouched)",
             store.path().display()
         ))
         .into());
