@@ -20,8 +20,22 @@ use granular_store::{Store, StoreError};
 use crate::error::UsageError;
 use crate::scene::{parse_stored, scene_hash};
 
+/// Refuses a `--db` that names a directory (SQLite would say only "unable to open database
+/// file").
+fn not_a_directory(path: &Path) -> Result<()> {
+    if path.is_dir() {
+        return Err(UsageError(format!(
+            "{}: is a directory, not a store file",
+            path.display()
+        ))
+        .into());
+    }
+    Ok(())
+}
+
 /// Opens the store, creating it if missing or empty (`sweep plan`), for writing.
 pub fn open_or_create(path: &Path) -> Result<Store> {
+    not_a_directory(path)?;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         let why = match std::fs::metadata(dir) {
             Ok(m) if m.is_dir() => None,
@@ -48,6 +62,7 @@ pub fn open_or_create(path: &Path) -> Result<Store> {
 /// Opens an existing store; a missing or empty file, or an SQLite database without tables, is
 /// a usage error rather than a new empty store (and is left as it was).
 pub fn open_existing(path: &Path) -> Result<Store> {
+    not_a_directory(path)?;
     if !path.exists() {
         return Err(UsageError(format!(
             "{}: no such store; plan a sweep first (sweep plan GRID.json --db {})",

@@ -295,6 +295,21 @@ fn a_store_in_a_missing_directory_is_refused_naming_the_directory() {
     let run = dir.sweep(&["status", "--db", "nodir/x.db"]);
     assert_eq!(run.code, Some(2), "{run}");
     assert!(run.stderr.contains("no such store"), "{run}");
+    // A directory where the store file should be, for every command.
+    std::fs::create_dir(dir.file("adir")).unwrap();
+    for args in [
+        &["plan", "g.json"][..],
+        &["status"],
+        &["run", "--workers", "1"],
+    ] {
+        let run = dir.sweep(&[args, &["--db", "adir"]].concat());
+        assert_eq!(run.code, Some(2), "{run}");
+        assert_eq!(
+            run.stderr, "error: adir: is a directory, not a store file\n",
+            "{run}"
+        );
+    }
+    assert_eq!(std::fs::read_dir(dir.file("adir")).unwrap().count(), 0);
 }
 
 /// SQLite gives `:memory:` (a database in memory) and `file:…` (a URI) meanings of their own;
