@@ -20,7 +20,11 @@ use crate::vec3::{norm2, sub};
 /// reference about the cell means of the velocities about the imposed profile, Eq. 18's
 /// deviation against the Gaussian's mean over each bin, Fig. 2's whole-count cell bins, and
 /// blocking errors with the lag-1 factor ([`crate::stats::Blocks`]). Results stored without a
-/// version predate it and may differ in those.
+/// version predate it and may differ in those. Within version 1 the stopping rule of targets
+/// changed ([`crate::stats::Estimate::surely_below`]): a job stopped by a target before that
+/// may have stopped earlier than one would now, and its results are those of the run it made
+/// (every job without targets is unchanged, so the version, which would send them all to be
+/// run again, stays).
 pub const RESULTS_VERSION: u32 = 1;
 
 /// Largest |z| of the half-run drift test that still counts as steady.

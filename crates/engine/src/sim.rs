@@ -1378,15 +1378,18 @@ impl Engine {
         Ok(())
     }
 
-    /// Whether every target standard error of the scene is reached (never without targets,
-    /// and only with at least 16 batches so that the errors themselves are sound).
+    /// Whether every target standard error of the scene is reached (never without targets),
+    /// each by an error from a confirmed blocking plateau ([`crate::stats::Estimate::plateau_confirmed`]),
+    /// so that the errors themselves are sound.
     fn targets_reached(&self) -> bool {
         if self.scene.targets.is_empty() || self.blocks.len() < 16 {
             return false;
         }
+        // Only an error from a confirmed plateau: one from the coarsest level may read low
+        // (short runs of a slowly decorrelating quantity), and stopping on it would keep it.
         self.scene.targets.iter().all(|(name, &target)| {
             crate::observables::Observable::from_name(name)
-                .map(|o| self.estimate(o).stderr <= target)
+                .map(|o| self.estimate(o).surely_below(target))
                 .unwrap_or(false)
         })
     }

@@ -33,6 +33,27 @@ pub struct Estimate {
     pub blocks: usize,
 }
 
+impl Estimate {
+    /// Whether its error comes from a blocking level that a coarser one (of at least
+    /// [`MIN_BATCHES`] batches) confirmed as the plateau: at least `2 MIN_BATCHES` batches.
+    /// An error from the coarsest level (8–15 batches) is one whose batches may still be
+    /// short against the correlation time, so that it may read low; a run is not stopped on it
+    /// (targets, [`crate::Engine::advance`]).
+    pub fn plateau_confirmed(&self) -> bool {
+        self.blocks >= 2 * MIN_BATCHES
+    }
+
+    /// Whether its error is below `target` with confidence: from a confirmed plateau, and
+    /// below it by twice the error's own relative uncertainty, `1/√(2(B−1))` for `B` batches
+    /// (so 1.37 times below it at 16 batches, 1.18 times at 64). A run stopped the first time
+    /// its error merely reads below the target stops on low readings of it (which scatter by
+    /// that much), and keeps them.
+    pub fn surely_below(&self, target: f64) -> bool {
+        let spread = 1.0 / (2.0 * (self.blocks as f64 - 1.0)).sqrt();
+        self.plateau_confirmed() && self.stderr * (1.0 + 2.0 * spread) <= target
+    }
+}
+
 /// Batched sums of `dim` primitive quantities.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Blocks {
@@ -307,6 +328,27 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_distr::{Distribution, StandardNormal};
+
+    /// A target is met with confidence only by an error from a confirmed plateau, with room
+    /// for the error's own scatter.
+    #[test]
+    fn targets_need_a_confirmed_plateau_and_room_for_the_errors_scatter() {
+        let at = |blocks| Estimate {
+            mean: 1.0,
+            stderr: 1.0,
+            blocks,
+        };
+        assert!(!at(15).plateau_confirmed() && at(16).plateau_confirmed());
+        assert!(!at(8).surely_below(1e9), "the coarsest level never");
+        // 1 + 2/√30 = 1.365 at 16 batches, 1 + 2/√126 = 1.178 at 64.
+        assert!(at(16).surely_below(1.37) && !at(16).surely_below(1.36));
+        assert!(at(64).surely_below(1.18) && !at(64).surely_below(1.17));
+        let nan = Estimate {
+            stderr: f64::NAN,
+            ..at(64)
+        };
+        assert!(!nan.surely_below(1e9));
+    }
 
     #[test]
     fn batch_count_stays_between_half_and_full() {

@@ -398,3 +398,23 @@ fn target_error_stops_the_run_early() {
     assert_eq!(r.collisions, again.collisions);
     assert!(Observable::from_name("lambda").is_ok());
 }
+
+/// A run stops on a target only when the error comes from a confirmed blocking plateau (at
+/// least 16 batches at the chosen level). θ at μ = 0.01 decorrelates slowly: at the first
+/// synchronisation point after the transient (50 samples) this seed's θ error came from the
+/// coarsest level, 8 batches, which may read low; a target any error meets then ran on until
+/// the plateau was confirmed, here at 700 collisions per particle.
+#[test]
+fn a_target_is_met_only_by_an_error_from_a_confirmed_plateau() {
+    let mut s = scene(300, 0.01, 0.9, 0.0, 0.01, 1.0);
+    s.seed = 3;
+    s.collisions = 3000.0;
+    s.discard = 150.0;
+    s.targets.insert("theta".into(), 1e9);
+    let (e, r) = run(&s);
+    assert!(r.stopped_by_target);
+    assert!(e.collisions_per_particle() < 3000.0);
+    let theta = stat(&r, "theta");
+    assert!(theta.plateau_confirmed(), "{theta:?}");
+    assert!(theta.blocks >= 16, "{theta:?}");
+}
