@@ -61,6 +61,18 @@ pub enum EngineError {
         /// The time.
         time: f64,
     },
+    /// A synchronisation interval of collisions took no time at all (`Engine::check_progress`).
+    #[error(
+        "{collisions_per_particle} collisions per particle took no time at t = {time}: pairs collide again and again at one instant without separating, as in an inelastic collapse; {hint}"
+    )]
+    NoProgress {
+        /// Collisions per particle of the interval.
+        collisions_per_particle: f64,
+        /// The time of the run.
+        time: f64,
+        /// What may help, for the scene's `e` and `tc`.
+        hint: String,
+    },
     /// The gas has cooled until its thermal speeds are within a small factor of the mean
     /// velocity that rounding leaves (`Engine::check_not_frozen`): it would go on as a rigid
     /// body, hardly colliding.

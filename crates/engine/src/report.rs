@@ -22,9 +22,12 @@ use crate::vec3::{norm2, sub};
 /// blocking errors with the lag-1 factor ([`crate::stats::Blocks`]). Results stored without a
 /// version predate it and may differ in those. Within version 1 the stopping rule of targets
 /// changed ([`crate::stats::Estimate::surely_below`]): a job stopped by a target before that
-/// may have stopped earlier than one would now, and its results are those of the run it made
-/// (every job without targets is unchanged, so the version, which would send them all to be
-/// run again, stays).
+/// may have stopped earlier than one would now, and its results are those of the run it made;
+/// and so did the sampling of a gas whose next sample lay beyond the synchronisation interval
+/// just ended (one heating by orders of magnitude from T = 1, as at φ ≤ 10^-3), which took
+/// fewer samples, or none, before. Every other job is unchanged (the paper's scenes, heating
+/// ones included, to the bit), so the version, which would send them all to be run again,
+/// stays.
 pub const RESULTS_VERSION: u32 = 1;
 
 /// Largest |z| of the half-run drift test that still counts as steady.
@@ -136,10 +139,20 @@ impl Engine {
         let temperature = self.sample(false)[self.lay.t];
         let expected = enskog_collision_frequency(self.scene.phi, temperature) * self.time();
         if self.collisions_per_particle() > 10.0 * expected {
+            let cause = if self.scene.e == 1.0 {
+                "spheres caged in a packing denser than the Enskog rate allows for?".to_string()
+            } else if self.scene.tc > 0.0 {
+                format!(
+                    "an inelastic collapse? (the TC model, tc = {}, did not prevent it: a \
+                     longer tc may)",
+                    self.scene.tc
+                )
+            } else {
+                "an inelastic collapse? (the TC model, tc > 0, prevents it)".to_string()
+            };
             reason.push_str(&format!(
                 ": the clock hardly moved while the spheres collided ({:.0} collisions per \
-                 particle where the gas at its temperature would make {expected:.2}), an \
-                 inelastic collapse? (the TC model, tc > 0, prevents it)",
+                 particle where the gas at its temperature would make {expected:.2}), {cause}",
                 self.collisions_per_particle()
             ));
         }

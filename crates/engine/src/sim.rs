@@ -494,7 +494,8 @@ impl Engine {
                     return Ok(Status::Finished);
                 }
                 if self.counters.collisions >= self.next_sync {
-                    self.sync();
+                    let took = self.sync();
+                    self.check_progress(took)?;
                     self.check_not_frozen()?;
                     if self.targets_reached() {
                         self.stopped_by_target = true;
@@ -1399,8 +1400,9 @@ impl Engine {
         self.stopped_by_target
     }
 
-    /// Brings every sphere to now, rebases the clock to zero and rebuilds cells and queue.
-    fn sync(&mut self) {
+    /// Brings every sphere to now, rebases the clock to zero and rebuilds cells and queue;
+    /// returns the time the synchronisation interval that ends here took.
+    fn sync(&mut self) -> f64 {
         let now = self.now;
         let comoving = self.bnd.comoving();
         for k in &mut self.kin {
@@ -1423,15 +1425,53 @@ impl Engine {
         self.now = 0.0;
         // The sampling interval follows the mean free time of the last interval.
         let (t_prev, c_prev) = self.last_sync;
+        let took = self.elapsed - t_prev;
         let dc = self.counters.collisions - c_prev;
         if dc > 0 {
-            self.dt_sample = (self.elapsed - t_prev) * self.scene.n as f64 / (2.0 * dc as f64);
+            self.dt_sample = took * self.scene.n as f64 / (2.0 * dc as f64);
+        }
+        // A sample due further away than the whole interval just ended was planned from an
+        // interval that no longer holds: the first, from the initial temperature, for a gas
+        // that then heated by orders of magnitude (a very dilute one, whose collisions are
+        // rare at T = 1, took no sample for ~10^3 collisions per particle at φ = 10^-4). It
+        // is planned again from now. (A gas near its steady state, or one heating as the
+        // paper's grids do, always has its next sample within the interval: no change there.)
+        if self.next_sample > took {
+            self.next_sample = self.dt_sample;
         }
         self.last_sync = (self.elapsed, self.counters.collisions);
         self.next_sync += SYNC_CPP * (self.scene.n as u64 / 2).max(1);
         self.counters.syncs += 1;
         self.choose_grid();
         self.rebuild();
+        took
+    }
+
+    /// Refuses a synchronisation interval (50 N collisions) that took no time: pairs that
+    /// collide again and again at one instant without separating, as in an inelastic
+    /// collapse. (The count of events at one time, [`EngineError::Stuck`], starts again at
+    /// each synchronisation point, so alone it never sees a collapse that spans them.)
+    fn check_progress(&self, took: f64) -> Result<(), EngineError> {
+        if took > 0.0 {
+            return Ok(());
+        }
+        let hint = if self.scene.e == 0.0 {
+            "at e = 0 a collision leaves its pair at rest against each other (to rounding), which \
+             the TC model cannot undo: use e > 0"
+                .to_string()
+        } else if self.scene.tc == 0.0 {
+            "set tc > 0 (the TC model)".to_string()
+        } else {
+            format!(
+                "the TC model (tc = {}) did not prevent it: a longer tc may",
+                self.scene.tc
+            )
+        };
+        Err(EngineError::NoProgress {
+            collisions_per_particle: SYNC_CPP as f64,
+            time: self.time(),
+            hint,
+        })
     }
 
     /// At a synchronisation point, a small dilute sheared box (automatic grid, cells at least

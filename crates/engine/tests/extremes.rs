@@ -23,9 +23,9 @@ fn strongly_inelastic_dense_gas_runs_through_collapse() {
 }
 
 /// The same gas without the TC model collapses (McNamara & Young): collisions come ever
-/// faster among a few spheres while the clock hardly moves, so the run reaches its length
-/// with almost no samples. It is flagged not steady, and the reason names the collapse and
-/// the remedy.
+/// faster among a few spheres until the clock stops, to rounding, within a synchronisation
+/// interval of 50 N collisions. The run stops there with an error that names the collapse
+/// and the remedy, rather than spending the rest of its collisions at one instant.
 #[test]
 fn inelastic_collapse_without_the_tc_model_is_named() {
     let mut s = scene(300, 0.3, 0.05, 0.0, 0.5, 1.0);
@@ -33,14 +33,14 @@ fn inelastic_collapse_without_the_tc_model_is_named() {
     s.discard = 100.0;
     s.tc = 0.0;
     s.seed = 1;
-    let (_, r) = run(&s);
-    assert!(!r.steady);
-    let reason = r.steady_reason.as_deref().unwrap_or("");
+    let mut e = granular_engine::Engine::new(&s).unwrap();
+    let said = e.run().unwrap_err().to_string();
     assert!(
-        reason.contains("inelastic collapse") && reason.contains("tc > 0"),
-        "reason: {reason}"
+        said.contains("inelastic collapse") && said.contains("set tc > 0"),
+        "{said}"
     );
-    assert_eq!(r.counters.tc_collisions, 0);
+    assert_eq!(e.counters().tc_collisions, 0);
+    assert!(e.collisions_per_particle() < 300.0);
     // A healthy run too short for the test (it heats from T0 = 1 and samples sparsely until
     // its first synchronisation point) is told only that it has too few samples.
     let mut short = scene(200, 0.01, 0.9, 0.0, f64::INFINITY, 1.0);
@@ -52,6 +52,46 @@ fn inelastic_collapse_without_the_tc_model_is_named() {
         reason.contains("too few samples") && !reason.contains("collapse"),
         "reason: {reason}"
     );
+}
+
+/// At e = 0 a collision leaves its pair at rest against each other to rounding, and they
+/// collide again at the same instant without end (the TC model, which makes a collision
+/// elastic only within `tc` of the sphere's last one, cannot undo it). The run stops with an
+/// error naming that, rather than counting ~2 × 10^6 collisions that take no time.
+#[test]
+fn a_collapse_that_stops_the_clock_stops_the_run_with_its_reason() {
+    let mut s = scene(200, 0.01, 0.0, -1.0, 0.0, 1.0);
+    s.collisions = 2000.0;
+    s.discard = 100.0;
+    let mut e = granular_engine::Engine::new(&s).unwrap();
+    let err = e.run().unwrap_err();
+    let said = err.to_string();
+    assert!(
+        matches!(err, granular_engine::EngineError::NoProgress { .. })
+            && said.contains("took no time")
+            && said.contains("use e > 0"),
+        "{said}"
+    );
+    assert!(e.collisions_per_particle() < 2000.0);
+}
+
+/// A gas whose collisions are rare at the initial temperature (φ = 10^-4: its first sample
+/// interval, one mean free time at T = 1, is ~10^3 collisions per particle of the gas once it
+/// has heated) samples at its own pace from the first synchronisation point on: about one
+/// sample a collision per particle after the transient, as every other gas.
+#[test]
+fn a_very_dilute_gas_that_heats_samples_from_the_first_synchronisation_point() {
+    let mut s = scene(100, 1e-4, 0.9, 0.0, 0.1, 1.0);
+    s.collisions = 400.0;
+    s.discard = 100.0;
+    let (_, r) = run(&s);
+    let kept = r.collisions_per_particle - s.discard;
+    let samples = r.counters.samples as f64;
+    assert!(
+        (0.7 * kept..1.3 * kept).contains(&samples),
+        "{samples} samples over {kept} collisions per particle"
+    );
+    assert!(r.steady, "{:?}", r.steady_reason);
 }
 
 /// Nearly frictionless (μ = 1e-6): almost every collision slides, spins barely change.
