@@ -37,7 +37,8 @@ pub struct Scene {
     /// ([`Scene::speed_unit`]).
     #[serde(default = "default_shear")]
     pub shear: f64,
-    /// Reduced moment of inertia `𝓘 = 4 I/(m d²)` in (0, 2/3]; 2/5 (solid sphere) by default.
+    /// Reduced moment of inertia `𝓘 = 4 I/(m d²)` in [10^-6, 2/3] ([`MIN_INERTIA`]); 2/5 (solid
+    /// sphere) by default.
     #[serde(default = "default_inertia")]
     pub inertia: f64,
     /// Run length in collisions per particle (`2 × collisions / N`).
@@ -111,6 +112,10 @@ fn default_gr_dr() -> f64 {
 fn default_shear() -> f64 {
     1.0
 }
+/// Smallest reduced moment of inertia (see [`Scene::validate`]): a sphere with its mass
+/// near its centre, far beyond any physical grain (a solid sphere has 0.4, a shell 2/3).
+pub const MIN_INERTIA: f64 = 1e-6;
+
 fn default_inertia() -> f64 {
     0.4
 }
@@ -204,8 +209,12 @@ impl Scene {
         if !(self.shear == 0.0 || (SHEAR_MIN..=SHEAR_MAX).contains(&self.shear)) {
             return Err(bad("shear", self.shear, "0 or a number in [1e-6, 1e6]"));
         }
-        if !(self.inertia > 0.0 && self.inertia <= 2.0 / 3.0 + 1e-12) {
-            return Err(bad("inertia", self.inertia, "a number in (0, 2/3]"));
+        // The spin term of the contact velocity, `k × (ω_i + ω_j)`, has no part along k, but
+        // its rounding has one of order ε|ω| ~ ε/√𝓘: below 10^-6 that breaks the
+        // conservation of energy (relative drift 6e-13 over 500 collisions per particle at
+        // 10^-9, 2e-7 at 10^-20) and then the run.
+        if !(self.inertia >= MIN_INERTIA && self.inertia <= 2.0 / 3.0 + 1e-12) {
+            return Err(bad("inertia", self.inertia, "a number in [1e-6, 2/3]"));
         }
         if !(self.collisions.is_finite() && self.collisions > 0.0) {
             return Err(bad("collisions", self.collisions, "a finite number > 0"));

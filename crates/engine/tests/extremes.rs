@@ -278,4 +278,28 @@ fn invalid_scenes_are_refused() {
     s.phi = 0.5;
     let msg = granular_engine::Engine::new(&s).err().unwrap().to_string();
     assert!(msg.contains("box"), "{msg}");
+    let mut s = scene(100, 0.01, 0.9, 0.0, 1.0, 1.0);
+    s.inertia = 1e-7;
+    let msg = granular_engine::Engine::new(&s).err().unwrap().to_string();
+    assert!(
+        msg.starts_with("inertia") && msg.contains("[1e-6, 2/3]"),
+        "{msg}"
+    );
+}
+
+/// At the smallest inertia allowed (10^-6, where the spins are 400 times faster than a solid
+/// sphere's at the same θ) a perfectly rough elastic gas (e = 1, β0 = 1: every collision
+/// conserves energy) still keeps its energy to rounding.
+#[test]
+fn the_smallest_inertia_conserves_energy() {
+    let mut s = scene(300, 0.01, 1.0, 1.0, f64::INFINITY, 0.0);
+    s.inertia = granular_engine::params::MIN_INERTIA;
+    s.collisions = 200.0;
+    s.discard = 50.0;
+    let (_, r) = run(&s);
+    assert!(
+        r.energy_drift.abs() < 1e-11,
+        "energy drift {}",
+        r.energy_drift
+    );
 }

@@ -284,7 +284,7 @@ pub struct SimArgs {
     #[arg(long, default_value_t = 1, allow_negative_numbers = true,
           value_parser = seed)]
     pub seed: u64,
-    /// Reduced moment of inertia 4I/(m d²), in (0, 2/3]; 0.4 is a solid sphere.
+    /// Reduced moment of inertia 4I/(m d²), in [1e-6, 2/3]; 0.4 is a solid sphere.
     #[arg(long, default_value_t = 0.4, allow_negative_numbers = true, value_parser = number)]
     pub inertia: f64,
     /// TC-model duration, in units of 1/γ (without shear, of the initial thermal time): a
