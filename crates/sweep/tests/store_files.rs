@@ -179,22 +179,10 @@ fn a_read_only_store_is_refused_with_its_name() {
 #[test]
 fn a_store_with_a_corrupt_page_is_refused_with_its_name() {
     let dir = planned("store-files-corrupt");
-    let raw = dir.raw();
-    let page_size: u64 = raw
-        .pragma_query_value(None, "page_size", |r| r.get(0))
-        .unwrap();
-    let root: u64 = raw
-        .query_row(
-            "SELECT rootpage FROM sqlite_master WHERE name = 'jobs'",
-            [],
-            |r| r.get(0),
-        )
-        .unwrap();
-    drop(raw);
+    let (root, page_size) = page_of(&dir, "jobs");
     let mut file = bytes(&dir);
-    let start = usize::try_from((root - 1) * page_size).unwrap();
-    let end = start + usize::try_from(page_size).unwrap();
-    file[start..end].fill(0xff);
+    let start = (root - 1) * page_size;
+    file[start..start + page_size].fill(0xff);
     std::fs::write(dir.file("sweep.db"), &file).unwrap();
     // Every command checks the pages first: a query would otherwise read "0 done jobs".
     let mut commands = EXISTING.to_vec();
