@@ -363,13 +363,22 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
         mesh.draw()?;
         if has_inf {
             // μ = ∞ (the constant-β model) sits apart, at the right; its label at the top of
-            // that column, in the band above the data.
+            // that column, in the band above the data. A dotted line cuts it off from the
+            // finite axis: on a log axis its place is no value of μ (the gridlines run on
+            // beside it, and the tick under it, if any, is left without a label).
             let at = (inf_at - 0.05 * span, y1 - 0.02 * (y1 - y0));
             chart.draw_series(std::iter::once(Text::new(
                 format!("{} = ∞", symbol(by)),
                 at,
                 ("sans-serif", 16),
             )))?;
+            let cut = hi + 0.125 * span;
+            chart.draw_series(DashedLineSeries::new(
+                vec![(cut, y0), (cut, y1)],
+                3,
+                3,
+                BLACK.mix(0.5).stroke_width(1),
+            ))?;
         }
         // Theory dashed (dashes of 6 px, gaps of 4), in the plot and in the legend alike.
         let (dash, gap) = (6, 4);
