@@ -91,9 +91,13 @@ fn parse_filter(text: &str) -> Result<(String, Param), UsageError> {
         (_, None) => true,
         _ => false,
     };
-    if !ok {
+    // `inf` is μ's alone (the constant-β model): any other parameter is finite in every job.
+    let infinite_elsewhere = matches!(value, Param::Num(x) if x.is_infinite()) && key != "mu";
+    if !ok || infinite_elsewhere {
         let takes = match template.get(&key) {
             Some(Param::Text(_)) => "a word",
+            _ if key == "mu" => "a number ≥ 0 or inf",
+            _ if infinite_elsewhere => "a finite number (only mu takes inf)",
             _ => "a number",
         };
         return Err(UsageError::flag(
@@ -659,7 +663,13 @@ mod tests {
             ("vdf_reference=auto", "vdf_reference takes a word"),
             ("e=abc", "e takes a number"),
             ("e=auto", "e takes a number"),
-            ("mu=nan", "mu takes a number"),
+            ("mu=nan", "mu takes a number ≥ 0 or inf"),
+            ("mu=+inf", "mu takes a number ≥ 0 or inf"),
+            ("e=inf", "e takes a finite number (only mu takes inf)"),
+            (
+                "collisions=INF",
+                "collisions takes a finite number (only mu takes inf)",
+            ),
         ] {
             let err = parse_filter(bad).unwrap_err().to_string();
             assert!(err.ends_with(takes), "{bad}: {err}");
