@@ -362,7 +362,7 @@ mod refused {
             ),
             (
                 &["query", "lambda", "--by", "mu", "--where", "mu=nan"],
-                "error: --where: mu=nan: mu takes a number\n",
+                "error: --where: mu=nan: mu takes a number ≥ 0 or inf\n",
             ),
             (
                 &["plot", "vdf", "--job", "99", "-o", "x.svg"],
