@@ -2,8 +2,9 @@
 //!
 //! Units: sphere diameter `d = 1`, mass `m = 1`, and the unit of time in which the shear rate
 //! is `γ` (`shear`); every output is in these units, so at `γ ≠ 1` temperatures scale as `γ²`
-//! (only `tc` is given in units of `1/γ`, see [`Scene::speed_unit`]). A [`Scene`] is plain data; [`Scene::validate`] checks every range and names the
-//! offending field, so that an engine is only ever built from a valid scene.
+//! (only `tc` is given in units of `1/γ`, see [`Scene::speed_unit`]). A [`Scene`] is plain
+//! data; [`Scene::validate`] checks every range and names the offending field, so that an
+//! engine is only ever built from a valid scene.
 
 use std::collections::BTreeMap;
 

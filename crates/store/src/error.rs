@@ -147,28 +147,30 @@ impl StoreError {
         }
     }
 
+    /// SQLite's error code, for the errors that wrap an SQLite error.
+    fn sqlite_code(&self) -> Option<rusqlite::ErrorCode> {
+        match self {
+            StoreError::Open { cause, .. } | StoreError::Sqlite(cause) => cause.sqlite_error_code(),
+            _ => None,
+        }
+    }
+
     /// Whether another connection held the store's lock past the busy timeout, for the
     /// errors that wrap an SQLite error: the run is at fault (it may try again), not the file.
     pub fn is_locked(&self) -> bool {
-        match self {
-            StoreError::Open { cause, .. } | StoreError::Sqlite(cause) => matches!(
-                cause.sqlite_error_code(),
-                Some(rusqlite::ErrorCode::DatabaseBusy | rusqlite::ErrorCode::DatabaseLocked)
-            ),
-            _ => false,
-        }
+        matches!(
+            self.sqlite_code(),
+            Some(rusqlite::ErrorCode::DatabaseBusy | rusqlite::ErrorCode::DatabaseLocked)
+        )
     }
 
     /// Whether SQLite found the file corrupt (or no database at all), for the errors that wrap
     /// an SQLite error: the file is at fault rather than the run.
     pub fn is_corrupt_file(&self) -> bool {
-        match self {
-            StoreError::Open { cause, .. } | StoreError::Sqlite(cause) => matches!(
-                cause.sqlite_error_code(),
-                Some(rusqlite::ErrorCode::DatabaseCorrupt | rusqlite::ErrorCode::NotADatabase)
-            ),
-            _ => false,
-        }
+        matches!(
+            self.sqlite_code(),
+            Some(rusqlite::ErrorCode::DatabaseCorrupt | rusqlite::ErrorCode::NotADatabase)
+        )
     }
 }
 

@@ -7,10 +7,9 @@
 //! `foreign_key_check`, which read every page once: a reading command would otherwise answer
 //! from what it can still read, a query over a damaged `jobs` table with "0 done jobs", and a
 //! plan would add a second job of a hash the damaged index no longer finds); a store stays
-//! small, since the
-//! checkpoints of finished jobs are deleted. The commands that write (`plan`, `run`) also
-//! refuse a store they cannot write to; the others read it. An SQLite error met later is
-//! named with the file by `main` ([`store_failure`]).
+//! small, since the checkpoints of finished jobs are deleted. The commands that write
+//! (`plan`, `run`) also refuse a store they cannot write to; the others read it. An SQLite
+//! error met later is named with the file by `main` ([`store_failure`]).
 
 use std::path::Path;
 
