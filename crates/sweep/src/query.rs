@@ -515,6 +515,7 @@ impl Output<'_> {
         let mut right = vec![true; width + 7];
         right[width + 6] = false;
         let mut t = Table::new(self.columns(), right);
+        let diagnostic = DIAGNOSTICS.contains(&self.stat);
         let mut previous: Option<&[Param]> = None;
         for row in self.rows {
             if previous.is_some_and(|k| k != row.key.as_slice()) {
@@ -524,7 +525,12 @@ impl Output<'_> {
             let mut cells: Vec<String> = row.key.iter().map(Param::show).collect();
             cells.push(row.x.show());
             cells.push(fmt_sig(row.mean, 5));
-            cells.push(fmt_sig(row.stderr, 2));
+            // A diagnostic (`steady`, `drift_z`, `tc_fraction`) has no standard error.
+            cells.push(if diagnostic && row.stderr.is_nan() {
+                "-".to_string()
+            } else {
+                fmt_sig(row.stderr, 2)
+            });
             // One replica has no scatter.
             cells.push(if row.replicas < 2 {
                 "-".to_string()

@@ -417,6 +417,14 @@ mod refused {
         names.sort_unstable();
         names.dedup();
         assert_eq!(names.len(), header.len(), "{steady}");
+        // In the table a diagnostic's standard error, which it has none of, reads `-`.
+        let table = dir.ok(&["query", "steady", "--by", "mu"]);
+        let row = table
+            .stdout
+            .lines()
+            .find(|l| l.trim_start().starts_with("0.1 "));
+        let cells: Vec<&str> = row.expect("a row at mu=0.1").split_whitespace().collect();
+        assert_eq!(cells[2..4], ["-", "-"], "{table}");
     }
 }
 
