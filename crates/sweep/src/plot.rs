@@ -570,8 +570,18 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
     })?;
     let curve = outcome::StoredCurve::decode(&store, job, &stored)?;
     let log_y = a.what == "vdf";
+    // The scene the curve belongs to, over the whole figure (a store's scene that no longer
+    // parses is named by its job alone).
+    let scene = crate::scene::parse_stored(&row.scene)
+        .map(|s| crate::scene::label(&s))
+        .unwrap_or_default();
     render(&a.output, |root| {
         root.fill(&WHITE)?;
+        let root = &if scene.is_empty() {
+            root.clone()
+        } else {
+            root.titled(&scene, ("sans-serif", 16))?
+        };
         let columns: Vec<&String> = curve.y.keys().collect();
         let panels = if a.what == "profile" || a.what == "cells" || a.what == "evolution" {
             columns.len().max(1)

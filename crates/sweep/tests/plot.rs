@@ -102,6 +102,11 @@ fn draws_series_and_curves() {
         assert_eq!(code, 0, "{curve}: {err}");
         let svg = std::fs::read_to_string(dir.join(&file)).unwrap();
         assert!(svg.contains(&format!("{curve} of job 1")), "{curve}");
+        // The figure names the job's scene, first of sweep p.
+        assert!(
+            svg.contains("e=0.8 β0=0 μ=0.1 φ=0.02 N=80 seed="),
+            "{curve}"
+        );
     }
     // The numbers behind the curves: `export --format json --curves`.
     let out = Command::new(env!("CARGO_BIN_EXE_sweep"))
