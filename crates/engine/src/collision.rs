@@ -313,6 +313,47 @@ mod tests {
         assert!(sliding && (b + 1.0).abs() < 1e-9);
     }
 
+    /// The impulse itself obeys Coulomb's law (Eq. 7): on the sliding branch its tangential
+    /// part is exactly `μ` times its normal part, when sticking at most that; and the `β`
+    /// applied is Eq. 12's, computed here from the contact velocity of Eq. 1.
+    #[test]
+    fn the_impulse_obeys_coulombs_law() {
+        for &(e, b0, mu) in &[
+            (0.7, 1.0, 0.02),
+            (0.9, 0.4, 0.03),
+            (0.0, -0.5, 0.04),
+            (0.9, 0.0, 0.1),
+            (0.9, 0.4, 0.5),
+            (0.5, 0.4, 3.0),
+            (0.0, -0.5, 10.0),
+        ] {
+            let rule = CollisionRule::new(e, b0, mu, I);
+            let (ri, rj, v0, w0) = contact_case();
+            let k = sub(rj, ri);
+            let g = sub(sub(v0[0], v0[1]), scale(0.5, cross(k, add(w0[0], w0[1]))));
+            let gn = dot(g, k);
+            let gt = (norm2(g) - gn * gn).sqrt();
+            let beta = b0.min(-1.0 + mu * (1.0 + e) * (1.0 + 1.0 / I) * gn / gt);
+            let (out, ..) = run(&rule);
+            assert!((out.beta - beta).abs() < 1e-13, "β {} vs {beta}", out.beta);
+            assert_eq!(out.sliding, beta < b0, "branch at e={e} b0={b0} mu={mu}");
+            let jn = dot(out.impulse, k).abs();
+            let jt = (norm2(out.impulse) - jn * jn).max(0.0).sqrt();
+            if out.sliding {
+                assert!(
+                    (jt - mu * jn).abs() < 1e-12 * jn,
+                    "|J_t| {jt} vs μ|J_n| {}",
+                    mu * jn
+                );
+            } else {
+                assert!(jt <= mu * jn * (1.0 + 1e-12), "sticking beyond the cone");
+            }
+        }
+        // Both branches were taken above.
+        let slides = |mu: f64| run(&CollisionRule::new(0.9, 0.4, mu, I)).0.sliding;
+        assert!(slides(0.03) && !slides(0.1));
+    }
+
     /// Without friction Eq. 12 gives β = min(β0, −1) = −1: below β0 > −1, the sliding branch,
     /// as in the limit μ → 0⁺; with β0 = −1 (smooth) β = β0, no sliding.
     #[test]
