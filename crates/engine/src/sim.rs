@@ -1679,6 +1679,93 @@ mod tests {
         }
     }
 
+    /// A conservative perfectly rough gas (`e = 1`, `β = 1`) started with no spin at all
+    /// (`θ0 = 0`, `T0 = 1`) relaxes to its equilibrium, Maxwell–Boltzmann's: equipartition
+    /// (`θ/(θ+T) = 1/2`, with `T + θ = T0` by the conservation of energy), Gaussian velocities and
+    /// spins (kurtosis 3), and spin directions uncorrelated with the velocities
+    /// (`Λ = 1/3`, Eq. 16): none of them holds at the start, where every `Ω_i = 0`.
+    #[test]
+    fn a_rough_gas_started_without_spin_reaches_equipartition_and_uncorrelated_spins() {
+        let mut s = Scene::new(1000, 0.01, 1.0, 1.0, f64::INFINITY);
+        s.shear = 0.0;
+        s.collisions = 600.0;
+        s.discard = 100.0;
+        s.seed = 9;
+        s.observables = crate::observables::ObservableSet::parse_list(
+            "T,theta,ratio,lambda,kurtosis.Cx,kurtosis.Omx,kurtosis.Omz",
+        )
+        .unwrap();
+        let mut e = Engine::new(&s).unwrap();
+        e.spin.iter_mut().for_each(|w| *w = [0.0; 3]);
+        e.rebuild();
+        let start = e.sample(false);
+        assert_eq!(start[e.lay.theta], 0.0);
+        e.run().unwrap();
+        let r = e.report();
+        assert!(r.steady, "{:?}", r.steady_reason);
+        let stat = |name: &str| r.stats.iter().find(|(n, _)| n == name).unwrap().1;
+        let (t, theta) = (stat("T").mean, stat("theta").mean);
+        // Up to the energy of the mean spin, which Ω leaves out (Eq. 14), about θ/N.
+        let t0 = start[e.lay.t];
+        assert!(
+            (t + theta - t0).abs() < 4.0 * theta / 1000.0,
+            "energy: {t} + {theta} vs {t0}"
+        );
+        for (name, want) in [
+            ("ratio", 0.5),
+            ("lambda", 1.0 / 3.0),
+            ("kurtosis.Cx", 3.0),
+            ("kurtosis.Omx", 3.0),
+            ("kurtosis.Omz", 3.0),
+        ] {
+            let est = stat(name);
+            assert!(
+                (est.mean - want).abs() < 4.0 * est.stderr,
+                "{name}: {} ± {} against {want}",
+                est.mean,
+                est.stderr
+            );
+        }
+    }
+
+    /// Eqs. 14 and 16 on a state made by hand: every peculiar velocity along x, the spins about
+    /// their mean at angles `a_i` from it in the x–y plane, and a mean spin on top that the
+    /// estimators must take away. Then `T = ⟨C²⟩/3`, `θ = (𝓘/12)⟨Ω²⟩` and
+    /// `Λ = ⟨cos² a_i⟩` exactly, whatever the mean spin; a pairing of one sphere's velocity
+    /// with another's spin, or Ω taken without the mean removed, gives other values.
+    #[test]
+    fn temperatures_and_lambda_of_a_state_made_by_hand() {
+        let mut s = Scene::new(200, 0.01, 0.9, 0.0, f64::INFINITY);
+        s.shear = 0.0;
+        let mut e = Engine::new(&s).unwrap();
+        let n = e.kin.len();
+        let mean_spin = [0.7, -1.3, 2.1];
+        let mut lambda = 0.0;
+        for i in 0..n {
+            // Pairs at a and a + π: the Ω_i sum to zero.
+            let a = 0.05 * (i / 2) as f64
+                + if i % 2 == 1 {
+                    std::f64::consts::PI
+                } else {
+                    0.0
+                };
+            let speed = 1.0 + 0.01 * i as f64;
+            let spin = 2.0 + 0.003 * (i / 2) as f64;
+            e.kin[i].v = [if i % 3 == 0 { -speed } else { speed }, 0.0, 0.0];
+            e.spin[i] = add(mean_spin, [spin * a.cos(), spin * a.sin(), 0.0]);
+            lambda += a.cos().powi(2);
+        }
+        let c2: f64 = e.kin.iter().map(|k| k.v[0] * k.v[0]).sum();
+        let w2: f64 = e.spin.iter().map(|w| norm2(sub(*w, mean_spin))).sum();
+        let got = e.sample(false);
+        let nf = n as f64;
+        assert!((got[e.lay.t] - c2 / (3.0 * nf)).abs() < 1e-12);
+        assert!((got[e.lay.theta] - s.inertia / 12.0 * w2 / nf).abs() < 1e-12);
+        assert!((got[e.lay.lambda] - lambda / nf).abs() < 1e-12);
+        // Not the value of uncorrelated directions: the test can tell.
+        assert!((lambda / nf - 1.0 / 3.0).abs() > 0.1, "{}", lambda / nf);
+    }
+
     /// The automatic cell width: a quarter of the mean free path at φ = 0.01 (to the bit:
     /// the paper's runs keep their grid), the mean occupancy of those cells below it, the
     /// diameter above.
