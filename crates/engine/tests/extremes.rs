@@ -118,7 +118,15 @@ fn conservative_sheared_gas_is_flagged_not_steady() {
         s.collisions = 600.0;
         let (_, r) = run(&s);
         assert!(!r.steady, "β0 = {beta0}, μ = {mu}");
-        assert!(r.energy_drift.is_finite() && r.momentum_drift.is_finite());
+        assert!(r.energy_drift.is_finite());
+        // The peculiar momentum is conserved under shear too: by the collisions, by the
+        // Lees–Edwards wraps (which change v_x by γL and C not at all) and by free flight
+        // (d/dt Σ C_x = −γ Σ v_y = 0), only rounding moves it.
+        assert!(
+            r.momentum_drift < 1e-10,
+            "momentum drift {}",
+            r.momentum_drift
+        );
         let reason = r.steady_reason.as_deref().unwrap_or("");
         assert!(reason.contains("grows without bound"), "reason: {reason}");
         let t = stat(&r, "T").mean;
