@@ -120,6 +120,20 @@ impl Store {
         stale_after_s: f64,
         max_attempts: u32,
     ) -> Result<Option<Claim>> {
+        self.claim_job_of(None, worker, now, stale_after_s, max_attempts)
+    }
+
+    /// [`Store::claim_job`] among the jobs of one sweep (`None`: of the store). The stale jobs
+    /// without attempts left are failed store-wide, as a claim of any job would. An unknown
+    /// sweep name is [`StoreError::UnknownSweep`].
+    pub fn claim_job_of(
+        &mut self,
+        sweep: Option<&str>,
+        worker: &str,
+        now: f64,
+        stale_after_s: f64,
+        max_attempts: u32,
+    ) -> Result<Option<Claim>> {
         check_nonempty("worker", worker)?;
         check_amount("now", now)?;
         check_stale_after(stale_after_s)?;
@@ -127,19 +141,21 @@ impl Store {
         let tx = self
             .conn
             .transaction_with_behavior(TransactionBehavior::Immediate)?;
+        let sweep = resolve_sweep(&tx, sweep)?;
         fail_exhausted_stale(&tx, (cutoff, ahead), max_attempts)?;
 
         let pick = format!(
             "SELECT id, hash, scene, state, attempts, released, worker, heartbeat, last_error
              FROM {JOBS}
-             WHERE (state = 'pending' AND (released = 1 OR attempts < ?1))
+             WHERE ((state = 'pending' AND (released = 1 OR attempts < ?1))
                 OR (state = 'running' AND (heartbeat < ?2 OR heartbeat > ?3) AND attempts < ?1)
-                OR (state = 'failed' AND attempts < ?1)
+                OR (state = 'failed' AND attempts < ?1))
+               AND (?4 IS NULL OR id IN (SELECT job_id FROM {SWEEP_JOBS} WHERE sweep_id = ?4))
              ORDER BY id LIMIT 1"
         );
         let picked = tx
             .prepare_cached(&pick)?
-            .query_row((max_attempts, cutoff, ahead), |r| {
+            .query_row((max_attempts, cutoff, ahead, sweep), |r| {
                 Ok((
                     r.get::<_, JobId>(0)?,
                     r.get::<_, String>(1)?,

@@ -4,7 +4,7 @@ mod common;
 
 use common::{blob, claim, planned, point, scalar};
 use granular_store::{
-    CheckpointStatus, ClaimOrigin, Curve, JobResult, JobState, NewCheckpoint, Store,
+    CheckpointStatus, ClaimOrigin, Curve, JobResult, JobState, NewCheckpoint, Store, StoreError,
 };
 
 fn checkpoint(bytes: &[u8], cpp: f64) -> NewCheckpoint<'_> {
@@ -34,6 +34,31 @@ fn jobs_are_claimed_in_id_order_once_each() {
     assert_eq!(first.worker.as_deref(), Some("w"));
     assert_eq!(first.heartbeat, Some(1000.0));
     assert_eq!(first.attempts, 1);
+}
+
+#[test]
+fn a_claim_of_one_sweep_takes_only_its_jobs() {
+    let (mut store, _, ids) = planned(3);
+    // A second sweep shares the last job of "s" and adds one of its own.
+    store
+        .plan_sweep("t", r#"{"grid":{}}"#, [common::job(2), common::job(7)])
+        .unwrap();
+    let t_only = store.jobs(Some("t")).unwrap()[1].id;
+    let of = |store: &mut Store, sweep| {
+        store
+            .claim_job_of(Some(sweep), "w", 1000.0, 60.0, 3)
+            .unwrap()
+            .map(|c| c.job)
+    };
+    assert_eq!(of(&mut store, "t"), Some(ids[2]));
+    assert_eq!(of(&mut store, "t"), Some(t_only));
+    assert_eq!(of(&mut store, "t"), None);
+    // The other sweep's jobs were left pending, and are claimed in order.
+    assert_eq!(state(&store, ids[0]), (JobState::Pending, 0));
+    assert_eq!(of(&mut store, "s"), Some(ids[0]));
+    assert_eq!(claim(&mut store, "w").map(|c| c.job), Some(ids[1]));
+    let unknown = store.claim_job_of(Some("u"), "w", 1000.0, 60.0, 3);
+    assert!(matches!(unknown, Err(StoreError::UnknownSweep(n)) if n == "u"));
 }
 
 #[test]

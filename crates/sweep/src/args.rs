@@ -101,6 +101,10 @@ pub struct RunArgs {
         value_parser = integer
     )]
     pub max_attempts: i64,
+    /// Only the jobs of this sweep (as `sweep plan` named it); by default every job of the
+    /// store.
+    #[arg(long, value_name = "NAME")]
+    pub sweep: Option<String>,
     /// First put back every done job whose results were made by older estimators than this
     /// program's, or by estimators of no recorded version (`sweep status` counts them): their
     /// results are deleted and they run again, from the start, with the other jobs left.

@@ -32,6 +32,8 @@ pub fn run(args: &DemoArgs) -> Result<ExitCode> {
         stale_after: 60.0,
         max_attempts: 3,
         redo_older: false,
+        // The quick sweep alone, whatever else the store holds.
+        sweep: Some(planned.name.clone()),
     };
     // A bad flag writes nothing: checked before the plan goes into the store.
     run::check(&run_args)?;

@@ -324,11 +324,32 @@ mod demo {
     #[test]
     fn demo_plans_runs_and_prints_the_lambda_table() {
         let dir = Dir::new("demo");
+        // A sweep planned before, which the demo leaves alone.
+        dir.write("other.json", &grid("other", 100, 400, "0.5", 2));
+        dir.ok(&["plan", "other.json"]);
         dir.write("g.json", &grid("demo", 100, 400, "1, \"inf\"", 1));
         let run = dir.ok(&["demo", "--grid", "g.json"]);
         let out = &run.stdout;
         assert!(out.starts_with("planned sweep \"demo\" in sweep.db: 2 points × 1 replica = 2 jobs (2 new, 0 already in the store)\n"), "{run}");
-        assert!(out.contains("\nfinished: 2 done, 0 failed, 0 retried in this run; store: 0 pending, 0 running, 2 done, 0 failed\n\n# lambda ± stderr by mu; fixed: "), "{run}");
+        assert!(out.contains("\nfinished: 2 done, 0 failed, 0 retried in this run; sweep demo: 0 pending, 0 running, 2 done, 0 failed\n\n# lambda ± stderr by mu; fixed: "), "{run}");
+        let store = Store::open(dir.file("sweep.db")).unwrap();
+        let other = store.jobs(Some("other")).unwrap();
+        assert_eq!(other.len(), 2);
+        assert!(other.iter().all(|j| j.state == JobState::Pending), "{run}");
+        // `sweep run --sweep other` then runs those, and nothing else is left.
+        let rest = dir.ok(&["run", "--sweep", "other", "--workers", "1"]);
+        assert_eq!(done_ids(&rest).len(), 2, "{rest}");
+        assert!(
+            rest.stdout
+                .contains("sweep other: 0 pending, 0 running, 2 done"),
+            "{rest}"
+        );
+        let unknown = dir.sweep(&["run", "--sweep", "nope"]);
+        assert_eq!(unknown.code, Some(2), "{unknown}");
+        assert_eq!(
+            unknown.stderr,
+            "error: --sweep: no sweep named \"nope\" (known: other, demo)\n"
+        );
         let rows: Vec<&str> = out
             .lines()
             .skip_while(|l| !l.contains(" mu   lambda  stderr"))

@@ -52,6 +52,8 @@ pub struct Settings {
     pub stale_after: f64,
     /// Starts of a job before it is failed for good.
     pub max_attempts: u32,
+    /// The sweep whose jobs are run (`None`: every job of the store).
+    pub sweep: Option<String>,
 }
 
 impl Settings {
@@ -91,6 +93,7 @@ impl Settings {
             checkpoint_every: Duration::try_from_secs_f64(every).unwrap_or(Duration::MAX),
             stale_after: a.stale_after,
             max_attempts,
+            sweep: a.sweep.clone(),
         })
     }
 }
@@ -105,8 +108,12 @@ pub fn check(args: &RunArgs) -> Result<(), UsageError> {
 pub fn run(args: &RunArgs) -> Result<ExitCode> {
     let settings = Settings::from_args(args)?;
     let mut store = db::open_existing_for_writing(&args.db.db)?;
+    let sweep = settings.sweep.as_deref();
+    if let Err(e) = store.jobs(sweep) {
+        return Err(db::sweep_error(&store, e));
+    }
     if args.redo_older {
-        let again = store.requeue_older_results(None, RESULTS_VERSION)?;
+        let again = store.requeue_older_results(sweep, RESULTS_VERSION)?;
         if again.is_empty() {
             eprintln!(
                 "note: every done job holds results of this program's estimators or newer ones \
@@ -176,17 +183,20 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         End::Finished => {
             c.join_workers();
             let t = &c.tally;
-            let counts = c.store.status()?.counts;
+            let status = c.store.status()?;
+            let counts = status.counts;
+            // With --sweep, the states of that sweep's jobs.
+            let (whose, shown) = match &c.settings.sweep {
+                Some(name) => {
+                    let of = status.sweeps.iter().find(|s| &s.name == name);
+                    (format!("sweep {name}"), of.map_or(counts, |s| s.counts))
+                }
+                None => ("store".to_string(), counts),
+            };
             c.progress.line(&format!(
-                "finished: {} done, {} failed, {} retried in this run; store: {} pending, \
+                "finished: {} done, {} failed, {} retried in this run; {whose}: {} pending, \
                  {} running, {} done, {} failed",
-                t.done,
-                t.failed,
-                t.retried,
-                counts.pending,
-                counts.running,
-                counts.done,
-                counts.failed
+                t.done, t.failed, t.retried, shown.pending, shown.running, shown.done, shown.failed
             ));
             let failed = t.failed_in_run(counts.failed, failed_before);
             if failed > 0 {

@@ -231,7 +231,8 @@ impl Coordinator {
                 continue;
             }
             let s = &self.settings;
-            let claim = self.store.claim_job(
+            let claim = self.store.claim_job_of(
+                s.sweep.as_deref(),
                 &self.slots[i].worker,
                 unix_now(),
                 s.stale_after,
@@ -339,12 +340,12 @@ impl Coordinator {
 }
 
 impl Coordinator {
-    /// Jobs running under workers that are not ours.
+    /// Jobs (of the sweep run) running under workers that are not ours.
     pub(super) fn running_elsewhere(&self) -> Result<usize> {
         let ours: Vec<&str> = self.slots.iter().map(|s| s.worker.as_str()).collect();
         Ok(self
             .store
-            .jobs(None)?
+            .jobs(self.settings.sweep.as_deref())?
             .iter()
             .filter(|j| j.state == JobState::Running)
             .filter(|j| j.worker.as_deref().is_none_or(|w| !ours.contains(&w)))
@@ -363,7 +364,7 @@ impl Coordinator {
             .filter_map(|s| Some(s.held.as_ref()?.job))
             .collect();
         let (mut done, mut total, mut work_done, mut work_total) = (0, 0, 0.0, 0.0);
-        for row in self.store.jobs(None)? {
+        for row in self.store.jobs(self.settings.sweep.as_deref())? {
             if row.state == JobState::Failed {
                 continue;
             }
