@@ -493,8 +493,8 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
 }
 
 /// The lines of theory drawn with a statistic's series (dashed, in the legend): Eq. 15 with
-/// `ratio` against `beta0` (the constant-β model, over the β of the data within [−1, 1], at
-/// the grid's moment of inertia: none when it varies), `Λ = 1/3` of uncorrelated
+/// `ratio` against `beta0` (the constant-β model, so only where a series is at `μ = ∞`; over
+/// the β of the data within [−1, 1], at the grid's moment of inertia: none when it varies), `Λ = 1/3` of uncorrelated
 /// directions with `lambda`, and the Gaussian's `κ = 3`, `α = 2`, `δ = 1/2` with the
 /// kurtoses and the tail fits (Eqs. 19–21). Each as (label, points) on the drawn axes:
 /// `x_range` the whole axis, `data` the finite x of the data (as drawn).
@@ -507,7 +507,15 @@ fn theory_lines(
 ) -> Vec<(String, Vec<(f64, f64)>)> {
     use granular_engine::observables::theory;
     let mut lines = Vec::new();
-    if what == "ratio" && by == "beta0" {
+    // Eq. 15 is of the constant-β model: drawn only where a series is at μ = ∞.
+    let constant_beta = match c.keys.iter().position(|k| k == "mu") {
+        Some(k) => c.rows.iter().any(|r| r.key[k] == Param::Num(f64::INFINITY)),
+        None => c
+            .fixed
+            .iter()
+            .any(|(k, v)| k == "mu" && *v == Param::Num(f64::INFINITY)),
+    };
+    if what == "ratio" && by == "beta0" && constant_beta {
         let inertia = c
             .fixed
             .iter()
@@ -744,13 +752,29 @@ mod tests {
         }
     }
 
+    /// A row of series `key` (one parameter).
+    fn row(key: Param) -> query::Row {
+        query::Row {
+            key: vec![key],
+            x: Param::Num(0.0),
+            mean: 0.2,
+            stderr: 0.01,
+            scatter: f64::NAN,
+            replicas: 1,
+            steady: 1,
+            cpp: 100.0,
+            wall_s: 1.0,
+        }
+    }
+
     #[test]
     fn eq15_is_drawn_over_the_data_at_the_grid_inertia() {
         // Without an inertia in the grid, the default solid sphere (𝓘 = 2/5).
+        let inf = f64::INFINITY;
         let lines = theory_lines(
             "ratio",
             "beta0",
-            &collected(&["e"], &[]),
+            &collected(&["e"], &[("mu", inf)]),
             (-1.2, 1.2),
             (-0.5, 1.0),
         );
@@ -768,18 +792,29 @@ mod tests {
         let lines = theory_lines(
             "ratio",
             "beta0",
-            &collected(&[], &[("inertia", 0.1)]),
+            &collected(&[], &[("inertia", 0.1), ("mu", inf)]),
             (-1.1, 1.1),
             (-1.0, 1.0),
         );
         let mid = lines[0].1[50];
         assert_eq!(mid.0, 0.0);
         assert!((mid.1 - 1.0 / 13.0).abs() < 1e-12, "{mid:?}");
+        // Of the constant-β model: not at a finite μ, and with μ among the series only when
+        // one of them is at ∞.
+        let at = |mus: &[f64]| {
+            let mut c = collected(&["mu"], &[]);
+            c.rows = mus.iter().map(|&mu| row(Param::Num(mu))).collect();
+            theory_lines("ratio", "beta0", &c, (-1.1, 1.1), (-1.0, 1.0)).len()
+        };
+        assert_eq!(at(&[0.1, 1.0]), 0);
+        assert_eq!(at(&[0.1, inf]), 1);
+        let finite = collected(&[], &[("mu", 0.1)]);
+        assert!(theory_lines("ratio", "beta0", &finite, (-1.1, 1.1), (-1.0, 1.0)).is_empty());
         // An inertia that varies across the series: no single curve.
         assert!(theory_lines(
             "ratio",
             "beta0",
-            &collected(&["inertia"], &[]),
+            &collected(&["inertia"], &[("mu", inf)]),
             (0.0, 1.0),
             (0.0, 1.0)
         )
