@@ -24,6 +24,27 @@ use crate::scene::Param;
 const SIZE: (u32, u32) = (900, 620);
 
 /// The symbol of a statistic or parameter, for axis labels.
+/// The label of a tick at `v` on a linear axis from `lo` to `hi`: every tick with the same
+/// decimals, as many as the finest tick spacing that plotters takes (1, 2 or 5 times a
+/// power of ten, for at most ten labels: from a tenth of the span on) needs, so that no two ticks read alike (0.00992, 0.00994, …; 20.05, 20.10, …). Far from 1
+/// (below 10^−3 or from 10^6 on) in scientific notation, with the digits that need.
+fn tick_label(v: f64, lo: f64, hi: f64) -> String {
+    let span = (hi - lo).abs();
+    let top = lo.abs().max(hi.abs());
+    if !(span > 0.0 && span.is_finite()) {
+        return crate::table::fmt_sig(v, 3);
+    }
+    // A tick at zero comes out of the axis arithmetic as ~1e-16: drawn as 0.
+    let v = if v.abs() < 1e-9 * span { 0.0 } else { v };
+    let step_mag = (span / 10.0).log10().floor() as i32;
+    if top >= 1e6 || top < 1e-3 {
+        let digits = (top.log10().floor() as i32 - step_mag + 1).clamp(2, 12) as usize;
+        return format!("{:.*e}", digits - 1, v);
+    }
+    let decimals = (-step_mag).clamp(0, 12) as usize;
+    format!("{v:.decimals$}")
+}
+
 fn symbol(name: &str) -> String {
     let comp = |c: &str| {
         match c {
@@ -348,9 +369,7 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
             } else if log {
                 crate::table::fmt_sig(10f64.powf(*u), 2)
             } else {
-                // A tick at zero comes out of the axis arithmetic as ~1e-16: drawn as 0.
-                let u = if u.abs() < 1e-9 * span { 0.0 } else { *u };
-                crate::table::fmt_sig(u, 3)
+                tick_label(*u, x_min, x_max)
             }
         };
         let mut mesh = chart.configure_mesh();
@@ -671,11 +690,12 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                 _ if cols.len() == 1 => cols[0].clone(),
                 _ => a.what.clone(),
             };
+            let (ylo, yhi) = (y0 - ypad, y1 + ypad);
             let y_fmt = move |v: &f64| {
                 if log_y {
                     crate::table::fmt_sig(10f64.powf(*v), 2)
                 } else {
-                    crate::table::fmt_sig(*v, 3)
+                    tick_label(*v, ylo, yhi)
                 }
             };
             chart
@@ -750,6 +770,41 @@ mod tests {
             empty: None,
             left_out: None,
         }
+    }
+
+    #[test]
+    fn ticks_of_an_axis_read_apart_with_the_same_decimals() {
+        let labels = |lo: f64, hi: f64, step: f64| -> Vec<String> {
+            let n = ((hi - lo) / step).round() as usize;
+            (0..=n)
+                .map(|k| tick_label(lo + step * k as f64, lo, hi))
+                .collect()
+        };
+        // The cases that read alike with three significant digits.
+        assert_eq!(
+            labels(0.00992, 0.01008, 0.00002)[..5],
+            ["0.00992", "0.00994", "0.00996", "0.00998", "0.01000"]
+        );
+        assert_eq!(
+            labels(20.0, 20.2, 0.05),
+            ["20.00", "20.05", "20.10", "20.15", "20.20"]
+        );
+        assert_eq!(
+            labels(0.0, 0.5, 0.05)[..4],
+            ["0.00", "0.05", "0.10", "0.15"]
+        );
+        for (lo, hi, step) in [
+            (0.00992, 0.01008, 0.00002),
+            (-3.0, 250.0, 25.0),
+            (1e-5, 3e-5, 2e-6),
+        ] {
+            let l = labels(lo, hi, step);
+            let mut unique = l.clone();
+            unique.dedup();
+            assert_eq!(unique.len(), l.len(), "{l:?}");
+        }
+        assert_eq!(tick_label(1e-17, -1.0, 1.0), "0.0");
+        assert_eq!(tick_label(2e6, 1e6, 3e6), "2.0e6");
     }
 
     /// A row of series `key` (one parameter).
