@@ -687,6 +687,8 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                 "vdf" => "P(x)".to_string(),
                 "dev" => "D(x) = P(x)/φ(x) − 1".to_string(),
                 "tail" => "ln(−ln(P(x)/P(0)))".to_string(),
+                // The distributions over the cells of a cell's T, φ and θ to the mean's.
+                "cells" if cols.len() == 1 => format!("P({0}_k/{0})", cols[0]),
                 _ if cols.len() == 1 => cols[0].clone(),
                 _ => a.what.clone(),
             };
@@ -731,13 +733,25 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                     )?
                     .label(col.as_str())
                     .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
-                if !log_y {
-                    chart.draw_series(ps.iter().filter(|p| p.2.is_finite()).map(
-                        |&(x, y, e)| {
-                            ErrorBar::new_vertical(x, y - e, y, y + e, color.stroke_width(1), 4)
-                        },
-                    ))?;
-                }
+                // On the log axis the bar runs from log(P − σ) to log(P + σ); one whose
+                // lower end is at or below zero reaches the bottom of the axis.
+                let bottom = y0 - ypad;
+                let bar = |&(x, y, e): &(f64, f64, f64)| {
+                    if log_y {
+                        let p = 10f64.powf(y);
+                        let lo = if p - e > 0.0 {
+                            (p - e).log10().max(bottom)
+                        } else {
+                            bottom
+                        };
+                        (x, lo, y, (p + e).log10())
+                    } else {
+                        (x, y - e, y, y + e)
+                    }
+                };
+                chart.draw_series(ps.iter().filter(|p| p.2.is_finite()).map(bar).map(
+                    |(x, lo, y, hi)| ErrorBar::new_vertical(x, lo, y, hi, color.stroke_width(1), 4),
+                ))?;
             }
             if panels == 1 {
                 chart
