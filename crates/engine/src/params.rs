@@ -22,7 +22,8 @@ pub struct Scene {
     pub n: usize,
     /// Volume fraction `φ = N (π/6) d³ / L³`, in (0, 0.74).
     pub phi: f64,
-    /// Normal coefficient of restitution `e`, Eq. (3), in [0, 1].
+    /// Normal coefficient of restitution `e`, Eq. (3), in (0, 1] (a stored scene at 0 is still
+    /// read: [`Scene::validate_new`]).
     pub e: f64,
     /// Sticking tangential restitution `β0`, Eq. (8), in [−1, 1].
     pub beta0: f64,
@@ -183,6 +184,26 @@ impl Scene {
         }
     }
 
+    /// [`Scene::validate`], and refuses a scene that can only fail, for a new job or run: at
+    /// `e = 0` every collision leaves its pair touching at rest (to rounding), and they collide
+    /// again at the same instant without end ([`crate::EngineError::NoProgress`]); `e → 0`
+    /// runs (`e = 0.001` does). Stores and snapshots that hold such a scene stay readable:
+    /// they are checked by [`Scene::validate`] alone.
+    pub fn validate_new(&self) -> Result<(), SceneError> {
+        self.validate()?;
+        if self.e == 0.0 {
+            return Err(SceneError::OutOfRange {
+                field: "e",
+                value: fmt_value(self.e),
+                expected: "a number in (0, 1]: at e = 0 a collision leaves its pair at rest \
+                           against each other, colliding again at one instant without end \
+                           (e = 0.001 runs)"
+                    .into(),
+            });
+        }
+        Ok(())
+    }
+
     /// Checks every field; the error names the field and its value.
     pub fn validate(&self) -> Result<(), SceneError> {
         fn bad(field: &'static str, value: f64, expected: &'static str) -> SceneError {
@@ -199,7 +220,8 @@ impl Scene {
             return Err(bad("phi", self.phi, "a number in [1e-6, 0.74)"));
         }
         if !(0.0..=1.0).contains(&self.e) {
-            return Err(bad("e", self.e, "a number in [0, 1]"));
+            // What a new scene takes (`validate_new` refuses 0 too).
+            return Err(bad("e", self.e, "a number in (0, 1]"));
         }
         if !(-1.0..=1.0).contains(&self.beta0) {
             return Err(bad("beta0", self.beta0, "a number in [-1, 1]"));

@@ -264,7 +264,7 @@ pub struct SimArgs {
     /// Volume fraction φ, in [1e-6, 0.74), and no denser than the initial lattice of N spheres holds.
     #[arg(long, default_value_t = 0.01, allow_negative_numbers = true, value_parser = number)]
     pub phi: f64,
-    /// Normal coefficient of restitution e, in [0, 1].
+    /// Normal coefficient of restitution e, in (0, 1].
     #[arg(long, default_value_t = 0.9, allow_negative_numbers = true, value_parser = number)]
     pub e: f64,
     /// Sticking tangential restitution β0, in [−1, 1].

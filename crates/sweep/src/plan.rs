@@ -84,14 +84,14 @@ pub fn expand(raw: &RawGrid) -> Result<Plan, String> {
         reference.insert(e.field.clone(), e.value.clone());
     }
     let scene = to_scene(&reference)?;
-    if let Err(err) = scene.validate() {
+    if let Err(err) = scene.validate_new() {
         let msg = at_entry(&err, &firsts).unwrap_or_else(|| err.to_string());
         return Err(with_lists_named(msg, &err, raw));
     }
     for e in raw.axes.iter().flat_map(|a| &a[1..]) {
         let mut obj = reference.clone();
         obj.insert(e.field.clone(), e.value.clone());
-        if let Err(err) = to_scene(&obj)?.validate() {
+        if let Err(err) = to_scene(&obj)?.validate_new() {
             // A range that names another list (`discard` below `collisions`) may hold with
             // that list's other values: the grid point that breaks it is named below.
             if other_lists_named(&err, raw).is_empty() {
@@ -143,7 +143,7 @@ pub fn expand(raw: &RawGrid) -> Result<Plan, String> {
     let mut scenes = Vec::with_capacity(points.len());
     for (obj, names) in &points {
         let scene = to_scene(obj)?;
-        if let Err(err) = scene.validate() {
+        if let Err(err) = scene.validate_new() {
             return Err(format!("grid point ({}): {err}", names.join(" ")));
         }
         scenes.push(scene);

@@ -80,7 +80,7 @@ pub fn scene_of(a: &SimArgs) -> Result<Scene, UsageError> {
         gr_dr: a.gr_dr,
         // No `..` default: a new scene field does not compile here until it has a flag.
     };
-    scene.validate().map_err(UsageError::scene)?;
+    scene.validate_new().map_err(UsageError::scene)?;
     Ok(scene)
 }
 
