@@ -37,7 +37,7 @@ fn tick_label(v: f64, lo: f64, hi: f64) -> String {
     // A tick at zero comes out of the axis arithmetic as ~1e-16: drawn as 0.
     let v = if v.abs() < 1e-9 * span { 0.0 } else { v };
     let step_mag = (span / 10.0).log10().floor() as i32;
-    if top >= 1e6 || top < 1e-3 {
+    if !(1e-3..1e6).contains(&top) {
         let digits = (top.log10().floor() as i32 - step_mag + 1).clamp(2, 12) as usize;
         return format!("{:.*e}", digits - 1, v);
     }
