@@ -398,8 +398,14 @@ pub(crate) fn check_as_it_is(conn: &mut Connection, path: &Path) -> Result<u32> 
 }
 
 /// Applies the entries of `migrations` that `conn` lacks, in one exclusive transaction.
-/// `foreign_keys` must already be on (the pragma is ignored inside a transaction).
+/// `foreign_keys` must already be on (the pragma is ignored inside a transaction). A store
+/// already at the latest version is only read (no lock is taken: a reader opening it does not
+/// wait for another process's write).
 pub(crate) fn migrate(conn: &mut Connection, migrations: &[&str], path: &Path) -> Result<()> {
+    let current: i64 = conn.pragma_query_value(None, "user_version", |r| r.get(0))?;
+    if current == migrations.len() as i64 {
+        return Ok(());
+    }
     let tx = conn.transaction_with_behavior(TransactionBehavior::Exclusive)?;
     let found: i64 = tx.pragma_query_value(None, "user_version", |r| r.get(0))?;
     let known = migrations.len();

@@ -103,3 +103,38 @@ fn two_threads_claim_every_job_exactly_once() {
     assert!(rows.iter().all(|r| r.scalar.mean == r.job.0 as f64));
     assert_eq!(store.status().unwrap().counts.done, JOBS as u64);
 }
+
+/// A store at the latest schema opens for reading while another connection writes: the open
+/// takes no lock (WAL readers never wait for the writer), so `sweep status` and `query` work
+/// during a large `sweep plan`. The writer's transaction is held open for the whole check.
+#[test]
+fn a_store_opens_and_reads_while_another_connection_writes() {
+    let dir = TempDir::new("open-while-writing");
+    let path = dir.db();
+    {
+        let mut store = Store::open(&path).unwrap();
+        store
+            .plan_sweep("s", r#"{"grid":{}}"#, (0..3).map(common::job))
+            .unwrap();
+    }
+    let mut writer = rusqlite::Connection::open(&path).unwrap();
+    let tx = writer
+        .transaction_with_behavior(rusqlite::TransactionBehavior::Immediate)
+        .unwrap();
+    tx.execute("UPDATE jobs SET wall_s = 1.0 WHERE id = 1", [])
+        .unwrap();
+    let started = std::time::Instant::now();
+    let reader = Store::open(&path).unwrap();
+    let jobs = reader.jobs(None).unwrap();
+    assert_eq!(jobs.len(), 3);
+    // Before the write commits, the reader sees the state before it.
+    assert_eq!(jobs[0].wall_s, 0.0);
+    assert!(reader.status().is_ok());
+    // Well below the busy timeout that a lock would have made it wait for.
+    assert!(
+        started.elapsed().as_secs_f64() < 2.0,
+        "{:?}",
+        started.elapsed()
+    );
+    tx.commit().unwrap();
+}
