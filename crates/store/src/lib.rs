@@ -236,6 +236,12 @@ impl Store {
         &self.path
     }
 
+    /// How long a write waits for another connection's lock from now on ([`BUSY_TIMEOUT`]
+    /// after the open), before it fails with "database is locked".
+    pub fn set_busy_timeout(&self, wait: Duration) -> Result<()> {
+        Ok(self.conn.busy_timeout(wait)?)
+    }
+
     /// Whether SQLite opened the file read-only (it does so silently when the file is not
     /// writable): reads work, every write fails with "attempt to write a readonly database".
     pub fn is_read_only(&self) -> bool {

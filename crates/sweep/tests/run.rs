@@ -387,18 +387,38 @@ mod crash {
             .map(|j| j.id.0)
             .collect();
         assert!(!interrupted.is_empty(), "no job was mid-run:\n{first}");
+        let kept: Vec<i64> = interrupted
+            .iter()
+            .copied()
+            .filter(|&id| {
+                let c = store.checkpoint(granular_store::JobId(id)).unwrap();
+                matches!(c, CheckpointStatus::Valid(_))
+            })
+            .collect();
 
         let second = dir.ok(&["run", "--workers", "2", "--stale-after", "5"]);
         for id in &interrupted {
             let taken = format!("job {id} ");
-            assert!(
+            let said = |what: &str| {
                 second
                     .stdout
                     .lines()
-                    .any(|l| l.starts_with(&taken) && l.contains(": taken over from p")),
+                    .any(|l| l.starts_with(&taken) && l.contains(what))
+            };
+            assert!(
+                said(": taken over from p"),
                 "job {id} not taken over:\n{second}"
             );
+            // From its checkpoint, if it had one, not from the start (which would give the
+            // same numbers).
+            assert_eq!(
+                said(": resumed at "),
+                kept.contains(id),
+                "job {id}, checkpointed: {}\n{second}",
+                kept.contains(id)
+            );
         }
+        assert!(!kept.is_empty());
         let mut done: Vec<i64> = done_ids(&first);
         done.extend(done_ids(&second));
         done.sort();
@@ -670,6 +690,48 @@ mod concurrency {
     }
 }
 
+// Another process's long write (a large `sweep plan`) holds the store's lock past the 10 s
+// that other commands wait: the run waits for it (up to its --stale-after, 60 s), heartbeats
+// and results included, and goes on.
+mod lock {
+    use super::*;
+
+    #[test]
+    fn a_run_outlasts_a_write_that_holds_the_lock_past_the_busy_timeout() {
+        let dir = Dir::new("long-write");
+        dir.write("g.json", &grid("w", 300, 1000, "0.1, 1", 1));
+        dir.ok(&["plan", "g.json"]);
+        let args = ["run", "--workers", "1"];
+        let child = dir.spawn(&args);
+        let store = dir.store();
+        util::wait_for("a running job", PATIENCE, || {
+            util::jobs(&store)
+                .iter()
+                .any(|j| j.state == JobState::Running)
+        });
+        let raw = dir.raw();
+        raw.execute_batch("BEGIN IMMEDIATE; UPDATE sweeps SET updated_at = updated_at;")
+            .unwrap();
+        // A plan meanwhile waits the 10 s of its busy timeout and fails: not bad input,
+        // exit 1, and nothing written.
+        let plan = dir.spawn(&["plan", "g.json"]);
+        std::thread::sleep(granular_store::BUSY_TIMEOUT + Duration::from_secs(2));
+        raw.execute_batch("COMMIT").unwrap();
+        let plan = util::finish(plan, &["plan", "g.json"]);
+        assert_eq!(plan.code, Some(1), "{plan}");
+        assert_eq!(
+            plan.stderr, "error: sweep.db: database is locked\n",
+            "{plan}"
+        );
+        let run = util::finish(child, &args);
+        assert_eq!(run.code, Some(0), "{run}");
+        assert_eq!(done_ids(&run), [1, 2], "{run}");
+        for job in util::jobs(&store) {
+            assert_eq!((job.state, job.attempts), (JobState::Done, 1), "{run}");
+        }
+    }
+}
+
 // A job that fails is retried a bounded number of times; the others finish.
 mod failure {
     use super::*;
@@ -733,26 +795,28 @@ error: 1 job failed after 2 attempts; see `sweep status` (`sweep run --max-attem
         let dir = Dir::new("store-error");
         dir.write("g.json", &grid("locked", 200, 100_000, "0.1", 1));
         dir.ok(&["plan", "g.json"]);
-        let args = ["run", "--workers", "1", "--checkpoint-every", "0"];
+        let args = [
+            "run",
+            "--workers",
+            "1",
+            "--checkpoint-every",
+            "0",
+            "--stale-after",
+            "5",
+        ];
         let child = dir.spawn(&args);
         let store = dir.store();
         wait_for_checkpoint(&store);
         let lock = dir.raw();
         lock.execute_batch("BEGIN IMMEDIATE").unwrap();
-        // A plan meanwhile cannot open the store for writing: not bad input, exit 1.
-        let plan = dir.spawn(&["plan", "g.json"]);
-        std::thread::sleep(granular_store::BUSY_TIMEOUT + std::time::Duration::from_secs(3));
+        // The run's next write (within a second) gives up after its --stale-after, 5 s; its
+        // release of the job then gets through once the lock is gone.
+        std::thread::sleep(std::time::Duration::from_secs(8));
         lock.execute_batch("COMMIT").unwrap();
         let run = util::finish(child, &args);
         assert_eq!(run.code, Some(1), "{run}");
         assert!(run.stderr.contains("database is locked"), "{run}");
         assert!(run.stderr.contains("note: 1 job released"), "{run}");
-        let plan = util::finish(plan, &["plan", "g.json"]);
-        assert_eq!(plan.code, Some(1), "{plan}");
-        assert_eq!(
-            plan.stderr, "error: sweep.db: database is locked\n",
-            "{plan}"
-        );
         let job = &util::jobs(&store)[0];
         assert_eq!((job.state, job.attempts), (JobState::Pending, 1), "{run}");
     }

@@ -108,6 +108,11 @@ pub fn check(args: &RunArgs) -> Result<(), UsageError> {
 pub fn run(args: &RunArgs) -> Result<ExitCode> {
     let settings = Settings::from_args(args)?;
     let mut store = db::open_existing_for_writing(&args.db.db)?;
+    // The run's writes (heartbeats, checkpoints, results, claims) wait for another process's
+    // lock as long as its jobs may go without a heartbeat (beyond it they look dead to other
+    // runs anyway): by default longer than this program's longest transaction, a `sweep plan`
+    // of 10^6 jobs (~30 s), so that planning into a running sweep's store does not stop it.
+    store.set_busy_timeout(Duration::from_secs_f64(settings.stale_after))?;
     let sweep = settings.sweep.as_deref();
     if let Err(e) = store.jobs(sweep) {
         return Err(db::sweep_error(&store, e));
