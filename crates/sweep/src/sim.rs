@@ -104,9 +104,11 @@ pub fn run(a: &SimArgs) -> Result<()> {
     crate::scene::canonicalise(&mut scene);
     let start = Instant::now();
     let mut engine = Engine::new(&scene).map_err(UsageError::scene)?;
-    // The error-against-run-time series: every estimate at every synchronisation point.
+    // The error-against-run-time series: every estimate at every synchronisation point, and
+    // at the end (as `sweep run` stores it).
     let mut series = Vec::new();
-    while engine.advance()? == Status::Paused {
+    loop {
+        let status = engine.advance()?;
         let r = engine.report();
         series.push(json!({
             "collisions_per_particle": r.collisions_per_particle,
@@ -114,6 +116,9 @@ pub fn run(a: &SimArgs) -> Result<()> {
             "stats": stats_json(&r),
             "conservation": conservation_json(&r),
         }));
+        if status != Status::Paused {
+            break;
+        }
     }
     let wall = start.elapsed().as_secs_f64();
     let mut out = report_json(&scene, &engine.report(), wall);

@@ -145,6 +145,14 @@ fn infinite_friction_and_all_observables() {
         assert!(v["stats"].get(stat).is_some(), "no {stat}");
     }
     assert!(v["series"].as_array().is_some_and(|s| s.len() >= 2));
+    // The series ends at the end of the run, with the run's own estimates (as `sweep run`
+    // stores it).
+    let last = v["series"].as_array().unwrap().last().unwrap();
+    assert_eq!(
+        last["collisions_per_particle"],
+        v["run"]["collisions_per_particle"]
+    );
+    assert_eq!(last["stats"], v["stats"]);
 }
 
 #[test]
@@ -250,15 +258,15 @@ fn the_series_give_the_energy_and_momentum_drift_against_run_time() {
                 c["momentum_drift"].as_f64().unwrap(),
             )
         };
-        // One point every 100 collisions per particle before the end, then the end's report.
-        let mut points: Vec<(f64, f64)> = v["series"]
+        // One point every 100 collisions per particle, the last the end's report.
+        let points: Vec<(f64, f64)> = v["series"]
             .as_array()
             .unwrap()
             .iter()
             .map(|p| pair(&p["conservation"]))
             .collect();
-        assert_eq!(points.len(), 3, "{out}");
-        points.push(pair(&v["conservation"]));
+        assert_eq!(points.len(), 4, "{out}");
+        assert_eq!(points[3], pair(&v["conservation"]), "{out}");
         points
     };
     // Smooth, and perfectly rough (whose collisions trade energy between translation and
