@@ -45,6 +45,20 @@ fn tick_label(v: f64, lo: f64, hi: f64) -> String {
     format!("{v:.decimals$}")
 }
 
+/// Refuses values whose range no axis can span (from −1e308 to 1e308 the span overflows,
+/// and plotters would lay out ticks for ever), naming them; an empty range (no finite
+/// value) is left to the caller.
+fn spannable(what: &str, lo: f64, hi: f64) -> Result<()> {
+    if lo.is_finite() && hi.is_finite() && !(hi - lo).is_finite() {
+        anyhow::bail!(
+            "plot: the values of {what} span more than an axis can ({} to {}); nothing drawn",
+            crate::table::fmt_sig(lo, 3),
+            crate::table::fmt_sig(hi, 3)
+        );
+    }
+    Ok(())
+}
+
 fn symbol(name: &str) -> String {
     let comp = |c: &str| {
         match c {
@@ -312,6 +326,7 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &(a, b)| {
             (l.min(a), h.max(b))
         });
+    spannable(&format!("{} of the series", a.what), y0, y1)?;
     let pad = ((y1 - y0) * 0.08).max(1e-12);
     let (y0, y1) = if y0.is_finite() {
         (y0 - pad, y1 + pad)
@@ -669,6 +684,9 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
                     (l.min(p.1 - reach(p)), h.max(p.1 + reach(p)))
                 });
+            let name = format!("curve {} of job {}", a.what, job.0);
+            spannable(&name, x0, x1)?;
+            spannable(&name, y0, y1)?;
             let (ypad, xpad) = (((y1 - y0) * 0.08).max(1e-9), ((x1 - x0) * 0.02).max(1e-9));
             let title = if panels == 1 {
                 format!("{} of job {}", a.what, job.0)
@@ -784,6 +802,13 @@ mod tests {
             empty: None,
             left_out: None,
         }
+    }
+
+    #[test]
+    fn a_range_beyond_what_a_float_spans_is_refused() {
+        assert!(spannable("x", -1e308, 1e308).is_err());
+        assert!(spannable("x", 0.0, 1e308).is_ok());
+        assert!(spannable("x", f64::INFINITY, f64::NEG_INFINITY).is_ok());
     }
 
     #[test]
