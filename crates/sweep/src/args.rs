@@ -68,7 +68,7 @@ pub struct RunArgs {
     #[command(flatten)]
     pub db: DbArgs,
     /// Jobs run at once, each on its own thread [default: the number of cores].
-    #[arg(long, value_name = "K", allow_negative_numbers = true, value_parser = integer)]
+    #[arg(long, value_name = "K", allow_hyphen_values = true, value_parser = integer)]
     pub workers: Option<i64>,
     /// Wall seconds between checkpoints of a running job (taken at the engine's next
     /// synchronisation point); 0 checkpoints at every one, inf never (but at Ctrl-C).
@@ -76,7 +76,7 @@ pub struct RunArgs {
         long,
         value_name = "SECONDS",
         default_value_t = 30.0,
-        allow_negative_numbers = true,
+        allow_hyphen_values = true,
         value_parser = number
     )]
     pub checkpoint_every: f64,
@@ -87,7 +87,7 @@ pub struct RunArgs {
         long,
         value_name = "SECONDS",
         default_value_t = DEFAULT_STALE_AFTER,
-        allow_negative_numbers = true,
+        allow_hyphen_values = true,
         value_parser = number
     )]
     pub stale_after: f64,
@@ -97,7 +97,7 @@ pub struct RunArgs {
         long,
         value_name = "N",
         default_value_t = 3,
-        allow_negative_numbers = true,
+        allow_hyphen_values = true,
         value_parser = integer
     )]
     pub max_attempts: i64,
@@ -163,7 +163,7 @@ pub struct PlotArgs {
     #[arg(long, value_name = "PARAM")]
     pub by: Option<String>,
     /// The job whose curve to draw (ids as in `sweep export`).
-    #[arg(long, value_name = "ID", allow_negative_numbers = true)]
+    #[arg(long, value_name = "ID", allow_hyphen_values = true)]
     pub job: Option<i64>,
     /// Only jobs whose parameter KEY equals VALUE (repeatable: a job must match every one).
     #[arg(long = "where", value_name = "KEY=VALUE")]
@@ -215,7 +215,7 @@ pub struct DemoArgs {
         long,
         value_name = "K",
         default_value_t = 2,
-        allow_negative_numbers = true,
+        allow_hyphen_values = true,
         value_parser = integer
     )]
     pub workers: i64,
@@ -232,21 +232,21 @@ pub struct BenchArgs {
     pub scene: String,
     /// Particle counts, comma-separated.
     #[arg(long, value_delimiter = ',', default_values_t = [1000usize, 8000, 64000],
-          allow_negative_numbers = true, value_parser = whole)]
+          allow_hyphen_values = true, value_parser = whole)]
     pub n: Vec<usize>,
     /// Collisions per particle run before timing starts.
-    #[arg(long, default_value_t = 50.0, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, default_value_t = 50.0, allow_hyphen_values = true, value_parser = number)]
     pub warmup: f64,
     /// Collisions per particle timed in each round.
-    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, default_value_t = 20.0, allow_hyphen_values = true, value_parser = number)]
     pub measure: f64,
     /// Timed rounds of every scene and N, taken in turn (one round of each, then the next):
     /// the figures are their medians, so a noisy spell of the machine spoils one round, not the
     /// figure.
-    #[arg(long, default_value_t = 5, allow_negative_numbers = true, value_parser = whole)]
+    #[arg(long, default_value_t = 5, allow_hyphen_values = true, value_parser = whole)]
     pub rounds: usize,
     /// Seed of the initial states (at most 2^53).
-    #[arg(long, default_value_t = 1, allow_negative_numbers = true,
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true,
           value_parser = seed)]
     pub seed: u64,
     /// Neighbour grid under shear: auto (co-moving cells for large boxes), lab (cells fixed
@@ -259,46 +259,46 @@ pub struct BenchArgs {
 #[derive(Debug, Args)]
 pub struct SimArgs {
     /// Number of spheres N (≥ 2).
-    #[arg(long, default_value_t = 1000, allow_negative_numbers = true, value_parser = whole)]
+    #[arg(long, default_value_t = 1000, allow_hyphen_values = true, value_parser = whole)]
     pub n: usize,
     /// Volume fraction φ, in [1e-6, 0.74), and no denser than the initial lattice of N spheres holds.
-    #[arg(long, default_value_t = 0.01, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, default_value_t = 0.01, allow_hyphen_values = true, value_parser = number)]
     pub phi: f64,
     /// Normal coefficient of restitution e, in (0, 1].
-    #[arg(long, default_value_t = 0.9, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, default_value_t = 0.9, allow_hyphen_values = true, value_parser = number)]
     pub e: f64,
     /// Sticking tangential restitution β0, in [−1, 1].
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true, value_parser = number)]
     pub beta0: f64,
     /// Coulomb friction μ ≥ 0, or `inf` for the constant-β model.
     #[arg(long, default_value = "inf", value_parser = parse_mu, allow_hyphen_values = true)]
     pub mu: f64,
     /// Shear rate γ: 0 (no shear: homogeneous cooling or equilibrium) or in [1e-6, 1e6]. It is
     /// the unit of time (the initial temperature is (γd)²), so only 0 or not changes the physics.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, default_value_t = 1.0, allow_hyphen_values = true, value_parser = number)]
     pub shear: f64,
     /// Run length in collisions per particle (2 × collisions / N).
-    #[arg(long, default_value_t = 2000.0, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, default_value_t = 2000.0, allow_hyphen_values = true, value_parser = number)]
     pub collisions: f64,
     /// Collisions per particle discarded as transient before statistics are taken [default:
     /// a quarter of --collisions, 500 at its default].
-    #[arg(long, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, allow_hyphen_values = true, value_parser = number)]
     pub discard: Option<f64>,
     /// Seed of the random initial state (at most 2^53).
-    #[arg(long, default_value_t = 1, allow_negative_numbers = true,
+    #[arg(long, default_value_t = 1, allow_hyphen_values = true,
           value_parser = seed)]
     pub seed: u64,
     /// Reduced moment of inertia 4I/(m d²), in [1e-6, 2/3]; 0.4 is a solid sphere.
-    #[arg(long, default_value_t = 0.4, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, default_value_t = 0.4, allow_hyphen_values = true, value_parser = number)]
     pub inertia: f64,
     /// TC-model duration, in units of 1/γ (without shear, of the initial thermal time): a
     /// collision within this time of a sphere's previous one is elastic and smooth (e = 1,
     /// β = −1: no spin change).
-    #[arg(long, default_value_t = 1e-6, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, default_value_t = 1e-6, allow_hyphen_values = true, value_parser = number)]
     pub tc: f64,
     /// Cell edge of the neighbour grid in diameters (≥ 1), or `auto` (the default): chosen
     /// for the density.
-    #[arg(long, value_name = "WIDTH", allow_negative_numbers = true, value_parser = cell_size)]
+    #[arg(long, value_name = "WIDTH", allow_hyphen_values = true, value_parser = cell_size)]
     pub cell_size: Option<CellSize>,
     /// Comma-separated observables to measure, or `all` (default: T, theta, ratio, lambda,
     /// kurtosis.Cx, kurtosis.Omz, collision_frequency).
@@ -314,18 +314,18 @@ pub struct SimArgs {
     #[arg(long, default_value = "profile", value_parser = ["profile", "cells"])]
     pub vdf_reference: String,
     /// Statistics cells per side (Fig. 2 PDFs and the Eq. 17 means).
-    #[arg(long, default_value_t = 8, allow_negative_numbers = true, value_parser = whole)]
+    #[arg(long, default_value_t = 8, allow_hyphen_values = true, value_parser = whole)]
     pub stat_cells: usize,
     /// Bins of the y-profiles (Fig. 3).
-    #[arg(long, default_value_t = 15, allow_negative_numbers = true, value_parser = whole)]
+    #[arg(long, default_value_t = 15, allow_hyphen_values = true, value_parser = whole)]
     pub profile_bins: usize,
     /// Largest pair distance of g(r) and the velocity correlations, diameters (beyond half
     /// the box, L/2, taken as L/2).
-    #[arg(long, default_value_t = 5.0, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, default_value_t = 5.0, allow_hyphen_values = true, value_parser = number)]
     pub gr_rmax: f64,
     /// Shell width of g(r) and the velocity correlations, diameters: 1/k for a whole k (a
     /// shell starts at contact).
-    #[arg(long, default_value_t = 0.05, allow_negative_numbers = true, value_parser = number)]
+    #[arg(long, default_value_t = 0.05, allow_hyphen_values = true, value_parser = number)]
     pub gr_dr: f64,
 }
 

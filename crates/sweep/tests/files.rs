@@ -146,6 +146,16 @@ mod run_flags {
             ),
             (&["--checkpoint-every=-1"], "error: --checkpoint-every: expected a number of seconds ≥ 0 (or inf), got -1\n"),
             (&["--checkpoint-every", "nan"], "error: --checkpoint-every: expected a number of seconds ≥ 0 (or inf), got NaN\n"),
+            // A leading hyphen that is no number is the flag's value too, named as such.
+            (&["--checkpoint-every", "-inf"], "error: --checkpoint-every: expected a number of seconds ≥ 0 (or inf), got -inf\n"),
+            (
+                &["--stale-after", "-inf"],
+                "error: --stale-after: expected a finite number of seconds ≥ 5 (heartbeats come every 1 s), got -inf\n",
+            ),
+            (
+                &["--workers", "--db"],
+                "error: invalid value '--db' for '--workers <K>': expected a whole number, got --db\n",
+            ),
             (&["--max-attempts", "0"], "error: --max-attempts: expected 1 to 4294967295, got 0\n"),
             (&["--max-attempts", "-1"], "error: --max-attempts: expected 1 to 4294967295, got -1\n"),
             (
