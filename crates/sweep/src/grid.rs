@@ -127,6 +127,13 @@ pub fn parse(text: &str) -> Result<RawGrid, String> {
     }
     let name = match top.get("name") {
         None => return Err("name: missing; name the sweep, e.g. \"name\": \"fig6\"".into()),
+        // `;` joins a job's sweeps in `sweep export`: it cannot be part of a name.
+        Some(Value::String(s)) if s.contains(';') => {
+            return Err(format!(
+                "name: {}: a name cannot hold ';' (sweep export joins a job's sweeps with it)",
+                shown(&Value::String(s.clone()))
+            ))
+        }
         Some(Value::String(s)) if !s.trim().is_empty() && !s.contains(char::is_control) => {
             s.clone()
         }
