@@ -93,11 +93,14 @@ fn parse_filter(text: &str) -> Result<(String, Param), UsageError> {
     };
     // `inf` is μ's alone (the constant-β model): any other parameter is finite in every job.
     let infinite_elsewhere = matches!(value, Param::Num(x) if x.is_infinite()) && key != "mu";
-    if !ok || infinite_elsewhere {
+    // No job has a negative μ (the grid refuses it).
+    let negative_mu = key == "mu" && matches!(value, Param::Num(x) if x < 0.0);
+    if !ok || infinite_elsewhere || negative_mu {
         let takes = match template.get(&key) {
             Some(Param::Text(_)) => "a word",
             _ if key == "mu" => "a number ≥ 0 or inf",
             _ if infinite_elsewhere => "a finite number (only mu takes inf)",
+            Some(Param::Auto) => "a number or auto",
             _ => "a number",
         };
         return Err(UsageError::flag(
@@ -670,6 +673,8 @@ mod tests {
             ("e=abc", "e takes a number"),
             ("e=auto", "e takes a number"),
             ("mu=nan", "mu takes a number ≥ 0 or inf"),
+            ("mu=-1", "mu takes a number ≥ 0 or inf"),
+            ("cell_size=AUTO", "cell_size takes a number or auto"),
             ("mu=+inf", "mu takes a number ≥ 0 or inf"),
             ("e=inf", "e takes a finite number (only mu takes inf)"),
             (
