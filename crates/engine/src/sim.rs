@@ -417,7 +417,8 @@ impl Engine {
         }
     }
 
-    /// The variant of the event loop for this engine's grid (fixed at construction).
+    /// The variant of the event loop for this engine's grid (which `choose_grid` may change at
+    /// a synchronisation point).
     fn variant(&self) -> u8 {
         if self.bnd.comoving() {
             MOVING
