@@ -223,17 +223,22 @@ impl Coordinator {
             self.stopping = true;
             let n = held().count() as u64;
             held().for_each(|h| h.control.suspend());
-            self.progress.line(&format!(
-                "interrupted: checkpointing {} at the next synchronisation point; \
-                 Ctrl-C again quits at once",
-                plural(n, "running job")
-            ));
+            self.progress.line(&if n == 0 {
+                "interrupted: no job is running here; stopping".to_string()
+            } else {
+                format!(
+                    "interrupted: checkpointing {} at the next synchronisation point; \
+                     Ctrl-C again quits at once",
+                    plural(n, "running job")
+                )
+            });
             return Ok(None);
         }
         let released = self.release_held()?;
         self.progress.line(&format!(
-            "quit at once: {} released; they resume from their last checkpoint",
-            plural(released, "job")
+            "quit at once: {} released; `sweep run` resumes {} from the last checkpoint",
+            plural(released, "job"),
+            if released == 1 { "it" } else { "them" }
         ));
         Ok(Some(End::ForceQuit))
     }
