@@ -11,9 +11,9 @@ use std::io::IsTerminal;
 
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
 
-/// A worker's bar: slot, job and scene, bar, collisions per particle done/total, rate, ETA.
-const WORKER_TEMPLATE: &str =
-    "{prefix:>4.bold} {wide_msg} [{bar:24.cyan/blue}] {pos:>6}/{len:<6} cpp {rate:>10} eta {eta:>4}";
+/// A worker's bar, on two lines so that the scene shows whole at 80 columns: slot, job and
+/// scene; then the bar, collisions per particle done/total, rate, ETA.
+const WORKER_TEMPLATE: &str = "{prefix:>4.bold} {wide_msg}\n     [{wide_bar:.cyan/blue}] {pos:>6}/{len:<6} cpp {rate:>10} eta {eta:>4}";
 /// An idle worker's bar.
 const IDLE_TEMPLATE: &str = "{prefix:>4.bold} {wide_msg:.dim}";
 /// The overall bar: jobs done, bar over all collisions, rate, ETA.
