@@ -184,6 +184,35 @@ pub fn spawn(
         })
 }
 
+/// The most memory one sphere of a run takes, with every observable and the start's arrays
+/// (the peak of `sweep sim --n 1000000`: 250 bytes at φ = 0.01 with T, 300 at φ = 0.3 with
+/// all observables), with a margin.
+pub const PEAK_BYTES_PER_SPHERE: f64 = 400.0;
+
+/// The memory the system can still give (Linux: `MemAvailable` of `/proc/meminfo`), in bytes;
+/// `None` where it is not known.
+pub fn available_memory() -> Option<f64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024.0)
+}
+
+/// Why a scene cannot run in `available` bytes of memory, if it cannot.
+pub fn too_large(scene: &Scene, available: Option<f64>) -> Option<String> {
+    let need = scene.n as f64 * PEAK_BYTES_PER_SPHERE;
+    let available = available?;
+    (need > available).then(|| {
+        format!(
+            "{} spheres need about {:.1} GB of memory ({PEAK_BYTES_PER_SPHERE:.0} bytes a sphere); \
+             the machine has {:.1} GB available",
+            scene.n,
+            need / 1e9,
+            available / 1e9
+        )
+    })
+}
+
 /// Decodes a checkpoint blob and restores the engine from it.
 pub fn restore(blob: &[u8], scene: &Scene) -> Result<Engine, String> {
     let snapshot: Snapshot =
@@ -205,6 +234,12 @@ fn run_job(slot: usize, order: Order, tx: &Sender<Msg>) {
     let send = |msg: Msg| {
         let _ = tx.send(msg);
     };
+    // A job beyond the memory left would abort the whole process (and every other job of
+    // the run) at its allocation: it fails alone, with the numbers, instead.
+    if let Some(error) = too_large(&scene, available_memory()) {
+        send(Msg::Failed { slot, job, error });
+        return;
+    }
     let start = Instant::now();
     let restored = resume.map(|blob| restore(&blob, &scene));
     let (mut engine, wall_base, resumed) = match restored {
@@ -341,6 +376,20 @@ fn sync_index(engine: &Engine) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_scene_beyond_the_memory_available_is_named_with_its_need() {
+        let scene = Scene::new(10_000_000, 0.01, 0.9, 0.0, 1.0);
+        let why = too_large(&scene, Some(1e9)).unwrap();
+        assert_eq!(
+            why,
+            "10000000 spheres need about 4.0 GB of memory (400 bytes a sphere); the machine \
+             has 1.0 GB available"
+        );
+        assert!(too_large(&scene, Some(8e9)).is_none());
+        assert!(too_large(&scene, None).is_none());
+        assert!(available_memory().is_none_or(|m| m > 0.0));
+    }
 
     #[test]
     fn stretches_aim_at_one_report_a_second() {
