@@ -102,6 +102,9 @@ pub fn run(a: &SimArgs) -> Result<()> {
     // The observables echoed as a stored job spells them (the default set named, a target's
     // observable added): the same set the engine measures.
     crate::scene::canonicalise(&mut scene);
+    if let Some(why) = crate::worker::too_large(&scene, crate::worker::available_memory()) {
+        anyhow::bail!("the scene cannot run here: {why}");
+    }
     let start = Instant::now();
     let mut engine = Engine::new(&scene).map_err(UsageError::scene)?;
     // The error-against-run-time series: every estimate at every synchronisation point, and
