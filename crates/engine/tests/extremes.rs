@@ -311,3 +311,39 @@ fn the_smallest_inertia_conserves_energy() {
         r.energy_drift
     );
 }
+
+/// The TC model at its default (`tc` = 10^-6) leaves the paper's numbers alone: at the most
+/// dissipative point of its grids (e = 0.5, φ = 0.01, perfectly rough β0 = 1 at μ = ∞, where
+/// the spins take the most), it makes fewer than 10^-4 of the collisions elastic, and T, θ
+/// and Λ agree within their errors with a run whose `tc` is a thousand times smaller.
+#[test]
+fn the_default_tc_model_leaves_the_papers_numbers_alone() {
+    let mut s = scene(1000, 0.01, 0.5, 1.0, f64::INFINITY, 1.0);
+    s.collisions = 1000.0;
+    s.discard = 200.0;
+    assert_eq!(
+        s.tc,
+        granular_engine::Scene::new(2, 0.01, 1.0, -1.0, 0.0).tc
+    );
+    let (_, by_default) = run(&s);
+    let fired = by_default.counters.tc_collisions as f64 / by_default.collisions as f64;
+    assert!(
+        fired < 1e-4,
+        "the TC model fired on {fired} of the collisions"
+    );
+    s.tc *= 1e-3;
+    s.seed += 1;
+    let (_, smaller) = run(&s);
+    for name in ["T", "theta", "lambda"] {
+        let (a, b) = (stat(&by_default, name), stat(&smaller, name));
+        let sigma = a.stderr.hypot(b.stderr);
+        assert!(
+            (a.mean - b.mean).abs() < 4.0 * sigma,
+            "{name}: {} ± {} with tc = 1e-6, {} ± {} with 1e-9",
+            a.mean,
+            a.stderr,
+            b.mean,
+            b.stderr
+        );
+    }
+}
