@@ -167,15 +167,33 @@ impl StoreError {
     /// Whether SQLite found the file corrupt (or no database at all), for the errors that wrap
     /// an SQLite error: the file is at fault rather than the run.
     pub fn is_corrupt_file(&self) -> bool {
-        matches!(
-            self.sqlite_code(),
-            Some(rusqlite::ErrorCode::DatabaseCorrupt | rusqlite::ErrorCode::NotADatabase)
-        )
+        let text_not_utf8 = match self {
+            StoreError::Open { cause, .. } | StoreError::Sqlite(cause) => not_utf8(cause),
+            _ => false,
+        };
+        text_not_utf8
+            || matches!(
+                self.sqlite_code(),
+                Some(rusqlite::ErrorCode::DatabaseCorrupt | rusqlite::ErrorCode::NotADatabase)
+            )
     }
+}
+
+/// Whether a value read as text is not UTF-8: bytes the store never writes, so a damaged file
+/// (a flipped bit) or another program's write.
+fn not_utf8(e: &rusqlite::Error) -> bool {
+    matches!(
+        e,
+        rusqlite::Error::Utf8Error(..)
+            | rusqlite::Error::FromSqlConversionFailure(_, rusqlite::types::Type::Text, _)
+    )
 }
 
 /// The first line of what SQLite said, without the SQL of a statement it refused.
 pub(crate) fn sqlite_message(e: &rusqlite::Error) -> String {
+    if not_utf8(e) {
+        return "damaged sweep store: a text value is not UTF-8 (file left untouched)".to_string();
+    }
     let text = match e {
         rusqlite::Error::SqliteFailure(_, Some(msg))
         | rusqlite::Error::SqlInputError { msg, .. } => msg.clone(),

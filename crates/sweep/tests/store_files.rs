@@ -357,6 +357,11 @@ fn a_store_with_values_or_scenes_it_never_writes_is_refused_naming_the_row() {
             "UPDATE jobs SET scene = json_set(scene, '$.e', 0.5) WHERE id = 1",
             "damaged sweep store: the scene of job 1 is not the scene its hash names",
         ),
+        // Text that is not UTF-8 (a flipped bit), found as it is read: this one names no row.
+        (
+            "UPDATE jobs SET worker = CAST(x'61ff62' AS TEXT) WHERE id = 1",
+            "damaged sweep store: a text value is not UTF-8 (file left untouched)",
+        ),
     ];
     for (i, (sql, what)) in cases.iter().enumerate() {
         let dir = planned(&format!("store-files-tampered-{i}"));
