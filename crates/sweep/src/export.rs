@@ -49,13 +49,21 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode> {
         results.entry(row.job).or_default().push(row.scalar);
     }
     let mut reasons: HashMap<JobId, String> = HashMap::new();
+    // The run record of each done job (steadiness, whether a target stopped it, the event
+    // counters, the conservation drifts), for the JSON.
+    let mut runs: HashMap<JobId, Value> = HashMap::new();
     for j in jobs.iter().filter(|j| j.state == JobState::Done) {
         let run = store
             .curves(j.id)?
             .into_iter()
             .find(|c| c.name == RUN_CURVE);
-        if let Some(reason) = run.and_then(|c| outcome::steady_reason(&c.payload)) {
-            reasons.insert(j.id, reason);
+        if let Some(run) = run {
+            if let Some(reason) = outcome::steady_reason(&run.payload) {
+                reasons.insert(j.id, reason);
+            }
+            if let Ok(record) = serde_json::from_str::<Value>(&run.payload) {
+                runs.insert(j.id, record);
+            }
         }
     }
 
@@ -159,6 +167,7 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode> {
                         "wall_s": j.wall_s,
                         "results_version": j.results_version,
                         "steady_reason": reasons.get(&j.id),
+                        "run": runs.get(&j.id),
                         "results": res,
                     });
                     if args.curves && j.state == JobState::Done {

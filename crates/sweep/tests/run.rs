@@ -288,6 +288,17 @@ mod end_to_end {
             "{:?}",
             lambda(5)
         );
+        // `export` gives each done job's run record: whether a target stopped it, and its
+        // counters.
+        let export = dir.ok(&["export", "--format", "json"]);
+        let list: Vec<serde_json::Value> = serde_json::from_str(&export.stdout).unwrap();
+        for job in &list {
+            let id = job["id"].as_i64().unwrap();
+            let run = &job["run"];
+            assert_eq!(run["stopped_by_target"], id >= 5, "job {id}: {run}");
+            let cpp = 2.0 * run["counters"]["collisions"].as_f64().unwrap() / 100.0;
+            assert_eq!(cpp, lambda(id).2, "job {id}: {run}");
+        }
 
         let q = dir.ok(&["query", "lambda", "--by", "mu", "--format", "csv"]);
         let lines: Vec<&str> = q.stdout.lines().collect();
