@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{close, min_pair_distance, run, scene, stat};
+use common::{close, min_pair_distance, min_pair_distance_own_image, run, scene, stat};
 use granular_engine::observables::theory::temperature_ratio_eq15 as eq15;
 use granular_engine::observables::Observable;
 use granular_engine::{Engine, Status};
@@ -123,6 +123,13 @@ fn long_sheared_run_loses_and_overlaps_nothing() {
                 d > 1.0 - 1e-9,
                 "closest pair at {d} after {} collisions per particle",
                 e.collisions_per_particle()
+            );
+            // The same closest pair with the sheared images worked out from the clock alone
+            // (a wrong offset in the engine would hide an overlap from the check above).
+            let own = min_pair_distance_own_image(&e);
+            assert!(
+                (own - d).abs() < 1e-9,
+                "{own} against the engine's images' {d}"
             );
             if status == Status::Finished {
                 break;

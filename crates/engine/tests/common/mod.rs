@@ -52,6 +52,36 @@ pub fn min_pair_distance(e: &Engine) -> f64 {
     best
 }
 
+/// Smallest centre distance over all pairs, from the positions alone and the Lees–Edwards
+/// offset worked out here, not by the engine: the image of the box above (y + L) sits at
+/// x + δ with δ = γ L t mod L (its layer moves at +γL relative to the box, the profile being
+/// u_x = γ(y − L/2)). Every pair is tried against the 3 × 3 × 3 images in reach.
+pub fn min_pair_distance_own_image(e: &Engine) -> f64 {
+    let pos = e.positions();
+    let l = e.box_length();
+    let delta = (e.scene().shear * l * e.time()).rem_euclid(l);
+    let mut best = f64::INFINITY;
+    for i in 0..pos.len() {
+        for j in i + 1..pos.len() {
+            for sy in [-1.0, 0.0, 1.0] {
+                for sx in [-1.0, 0.0, 1.0] {
+                    for sz in [-1.0, 0.0, 1.0] {
+                        let d = [
+                            pos[j][0] + sy * delta + sx * l - pos[i][0],
+                            pos[j][1] + sy * l - pos[i][1],
+                            pos[j][2] + sz * l - pos[i][2],
+                        ];
+                        // The x shift of the sheared image may need one more box length.
+                        let dx = d[0] - l * (d[0] / l).round();
+                        best = best.min((dx * dx + d[1] * d[1] + d[2] * d[2]).sqrt());
+                    }
+                }
+            }
+        }
+    }
+    best
+}
+
 /// `|a − b| ≤ k σ + rel |b|`.
 pub fn close(a: f64, b: f64, sigma: f64, k: f64, rel: f64) -> bool {
     (a - b).abs() <= k * sigma + rel * b.abs()
