@@ -360,6 +360,26 @@ mod tests {
         assert!((r[0] - (3.0 - 6.5f64).rem_euclid(10.0)).abs() < 1e-12);
     }
 
+    /// Down through the bottom face, the sphere comes in at the top, at x + δ, its x velocity
+    /// raised by γL: its peculiar velocity, and the round trip, unchanged.
+    #[test]
+    fn crossing_the_bottom_face_keeps_the_peculiar_velocity() {
+        let b = Boundary::new(10.0, 0.5, 5);
+        let mut r = [8.0, 0.0, 1.0];
+        let mut v = [2.0, -1.0, 0.0];
+        let c_before = v[0] - b.profile(r[1]);
+        b.wrap_y(&mut r, &mut v, 1.3, -1);
+        let c_after = v[0] - b.profile(r[1]);
+        assert!((c_before - c_after).abs() < 1e-12, "{c_before} {c_after}");
+        assert!((r[1] - 10.0).abs() < 1e-12);
+        // x moved by +δ(1.3) = +6.5, modulo L; v_x by +γL = 5.
+        assert!((r[0] - (8.0 + 6.5f64).rem_euclid(10.0)).abs() < 1e-12);
+        assert!((v[0] - 7.0).abs() < 1e-12);
+        // And back up through the top: where it started.
+        b.wrap_y(&mut r, &mut v, 1.3, 1);
+        assert!((r[0] - 8.0).abs() < 1e-12 && r[1].abs() < 1e-12 && (v[0] - 2.0).abs() < 1e-12);
+    }
+
     #[test]
     fn nearest_image_across_the_sheared_face() {
         let b = Boundary::new(10.0, 1.0, 5);
