@@ -103,6 +103,14 @@ fn tiny_friction_is_nearly_smooth() {
     assert!(all_finite(&r));
     let sliding = r.counters.sliding as f64 / r.collisions as f64;
     assert!(sliding > 0.99, "sliding fraction {sliding}");
+    // The spins stay near their start (θ0 = (γd)² = 1: 1.04 here) while the sheared gas heats
+    // several hundredfold (T ≈ 630), where sticking spheres share a fifth of the energy with
+    // their spins (θ/(θ+T) ≈ 0.19).
+    let (t, theta) = (stat(&r, "T").mean, stat(&r, "theta").mean);
+    assert!(
+        t > 300.0 && (theta - 1.0).abs() < 0.1,
+        "T = {t}, θ = {theta}"
+    );
 }
 
 /// e = 1 with β0 = ±1 under shear dissipates nothing: T grows without bound, and the run is

@@ -67,6 +67,21 @@ fn vanishing_friction_makes_elastic_distributions_gaussian() {
     }
     let (a, b) = (stat(&small, "alpha.Cx"), stat(&sticking, "alpha.Cx"));
     assert!(below(b, a), "α(C_x): μ = 0.01 {a:?}, μ = ∞ {b:?}");
+    // And Gaussian itself, as near as μ = 0.01 is to the limit (κ(C_x) = 2.992 at the paper's
+    // size, docs/validation.md): κ = 3 and α = 2 (Eqs. 19–21) within 4σ and that much.
+    for (k, want, slack) in [
+        ("kurtosis.Cx", 3.0, 0.02),
+        ("kurtosis.Omz", 3.0, 0.02),
+        ("alpha.Cx", 2.0, 0.1),
+    ] {
+        let x = stat(&small, k);
+        assert!(
+            (x.mean - want).abs() < 4.0 * x.stderr + slack,
+            "{k} at μ = 0.01: {} ± {} against {want}",
+            x.mean,
+            x.stderr
+        );
+    }
 }
 
 #[test]
