@@ -152,8 +152,11 @@ fn results_do_not_depend_on_the_cell_size() {
         s.cell_size = Some(3.0);
         s
     };
+    // Another seed: two independent samples, whose errors add as assumed below (one start for
+    // both would correlate them).
     let mut unit = base.clone();
     unit.cell_size = Some(1.0);
+    unit.seed += 1;
     let (ea, a) = run(&base);
     let (eb, b) = run(&unit);
     assert!(eb.cells_per_side() > 2 * ea.cells_per_side());
@@ -161,7 +164,7 @@ fn results_do_not_depend_on_the_cell_size() {
         let (x, y) = (stat(&a, name), stat(&b, name));
         let se = (x.stderr.powi(2) + y.stderr.powi(2)).sqrt();
         assert!(
-            (x.mean - y.mean).abs() < 4.0 * se + 1e-3 * x.mean.abs(),
+            (x.mean - y.mean).abs() < 4.0 * se,
             "{name}: {} ± {} vs {} ± {}",
             x.mean,
             x.stderr,
