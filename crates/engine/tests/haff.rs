@@ -40,6 +40,43 @@ fn homogeneous_cooling_follows_haffs_law() {
     }
 }
 
+/// Haff's law as a rate: `1/√T` grows linearly in time with slope `(1 − e²) ν0 / (6 √T0)`.
+/// The slope of a least-squares line through each run's `evolution`, over four seeds, against
+/// that within 3 standard errors of the seeds' mean and 0.5% (the first Sonine correction,
+/// `1 + 3a₂/16` with `a₂ ≈ −0.01` at e = 0.95, moves it by 0.2%, and Carnahan–Starling's
+/// contact value at φ = 0.05 is good to ~0.1%).
+#[test]
+fn the_cooling_rate_is_haffs() {
+    let (e, phi) = (0.95, 0.05);
+    let ratios: Vec<f64> = (0..4)
+        .map(|seed| {
+            let mut s = scene(2000, phi, e, -1.0, 0.0, 0.0);
+            s.collisions = 60.0;
+            s.discard = 0.0;
+            s.seed = 20 + seed;
+            s.observables = ObservableSet::parse_list("T,evolution").unwrap();
+            let (_, r) = run(&s);
+            let evo = &r.curves["evolution"];
+            let (time, temp) = (&evo.y["time"], &evo.y["T"]);
+            let y: Vec<f64> = temp.iter().map(|t| 1.0 / t.sqrt()).collect();
+            let k = time.len() as f64;
+            let (mt, my) = (time.iter().sum::<f64>() / k, y.iter().sum::<f64>() / k);
+            let sxy: f64 = time.iter().zip(&y).map(|(t, y)| (t - mt) * (y - my)).sum();
+            let sxx: f64 = time.iter().map(|t| (t - mt).powi(2)).sum();
+            // The line's value at the first sample is 1/√T0 of the law started there.
+            let t0_fit = 1.0 / (my + sxy / sxx * (time[0] - mt)).powi(2);
+            let nu0 = enskog_collision_frequency(phi, t0_fit);
+            (sxy / sxx) / ((1.0 - e * e) * nu0 / (6.0 * t0_fit.sqrt()))
+        })
+        .collect();
+    let m = ratios.iter().sum::<f64>() / 4.0;
+    let se = (ratios.iter().map(|r| (r - m).powi(2)).sum::<f64>() / 3.0 / 4.0).sqrt();
+    assert!(
+        (m - 1.0).abs() < 3.0 * se + 0.005,
+        "slope over Haff's: {m} ± {se} ({ratios:?})"
+    );
+}
+
 /// Rough spheres cool much faster: at e = 0.97, β0 = 0 the temperature falls by ~10^8 within
 /// 300 collisions per particle, so the mean free time grows by ~10^4 between two
 /// synchronisation points. The sampling interval follows it: at most a few samples per
