@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{min_pair_distance, run, scene, stat};
+use common::{assert_agree, min_pair_distance, run, scene, stat};
 
 fn all_finite(r: &granular_engine::Report) -> bool {
     r.stats.iter().all(|(_, e)| e.mean.is_finite()) && r.energy_drift.is_finite()
@@ -342,16 +342,6 @@ fn the_default_tc_model_leaves_the_papers_numbers_alone() {
     s.tc *= 1e-3;
     s.seed += 1;
     let (_, smaller) = run(&s);
-    for name in ["T", "theta", "lambda"] {
-        let (a, b) = (stat(&by_default, name), stat(&smaller, name));
-        let sigma = a.stderr.hypot(b.stderr);
-        assert!(
-            (a.mean - b.mean).abs() < 4.0 * sigma,
-            "{name}: {} ± {} with tc = 1e-6, {} ± {} with 1e-9",
-            a.mean,
-            a.stderr,
-            b.mean,
-            b.stderr
-        );
-    }
+    let names = ["T", "theta", "lambda"];
+    assert_agree(&by_default, &smaller, &names, ("at tc = 1e-6", "at 1e-9"));
 }

@@ -3,7 +3,9 @@
 
 mod common;
 
-use common::{close, min_pair_distance, min_pair_distance_own_image, run, scene, stat};
+use common::{
+    assert_agree, close, min_pair_distance, min_pair_distance_own_image, run, scene, stat,
+};
 use granular_engine::observables::theory::temperature_ratio_eq15 as eq15;
 use granular_engine::observables::Observable;
 use granular_engine::{Engine, Status};
@@ -160,18 +162,8 @@ fn results_do_not_depend_on_the_cell_size() {
     let (ea, a) = run(&base);
     let (eb, b) = run(&unit);
     assert!(eb.cells_per_side() > 2 * ea.cells_per_side());
-    for name in ["T", "ratio", "lambda", "collision_frequency"] {
-        let (x, y) = (stat(&a, name), stat(&b, name));
-        let se = (x.stderr.powi(2) + y.stderr.powi(2)).sqrt();
-        assert!(
-            (x.mean - y.mean).abs() < 4.0 * se,
-            "{name}: {} ± {} vs {} ± {}",
-            x.mean,
-            x.stderr,
-            y.mean,
-            y.stderr
-        );
-    }
+    let names = ["T", "ratio", "lambda", "collision_frequency"];
+    assert_agree(&a, &b, &names, ("with cells of 3 d", "of 1 d"));
 }
 
 /// Hard spheres have no time scale of their own, so the shear rate is only the unit of time:

@@ -82,6 +82,26 @@ pub fn min_pair_distance_own_image(e: &Engine) -> f64 {
     best
 }
 
+/// Two independent runs measure each of `names` alike: within 4 of their combined standard
+/// errors. `what` names the runs in the message.
+#[track_caller]
+pub fn assert_agree(a: &Report, b: &Report, names: &[&str], what: (&str, &str)) {
+    for name in names {
+        let (x, y) = (stat(a, name), stat(b, name));
+        let sigma = x.stderr.hypot(y.stderr);
+        assert!(
+            (x.mean - y.mean).abs() < 4.0 * sigma,
+            "{name}: {} ± {} {}, {} ± {} {}",
+            x.mean,
+            x.stderr,
+            what.0,
+            y.mean,
+            y.stderr,
+            what.1
+        );
+    }
+}
+
 /// `|a − b| ≤ k σ + rel |b|`.
 pub fn close(a: f64, b: f64, sigma: f64, k: f64, rel: f64) -> bool {
     (a - b).abs() <= k * sigma + rel * b.abs()
