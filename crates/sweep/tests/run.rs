@@ -338,21 +338,30 @@ mod demo {
         // A sweep planned before, which the demo leaves alone.
         dir.write("other.json", &grid("other", 100, 400, "0.5", 2));
         dir.ok(&["plan", "other.json"]);
+        // One of its jobs was left running by a dead process with no attempt left: failed by
+        // the demo's claims (store-wide), and said, but no failure of the demo's.
+        dir.raw()
+            .execute_batch(
+                "UPDATE jobs SET state = 'running', worker = 'p1-dead-w0', heartbeat = 1, \
+                 attempts = 3 WHERE id = 1",
+            )
+            .unwrap();
         dir.write("g.json", &grid("demo", 100, 400, "1, \"inf\"", 1));
         let run = dir.ok(&["demo", "--grid", "g.json"]);
+        assert!(run.stderr.contains("job 1: failed: "), "{run}");
         let out = &run.stdout;
         assert!(out.starts_with("planned sweep \"demo\" in sweep.db: 2 points × 1 replica = 2 jobs (2 new, 0 already in the store)\n"), "{run}");
         assert!(out.contains("\nfinished: 2 done, 0 failed, 0 retried in this run; sweep demo: 0 pending, 0 running, 2 done, 0 failed\n\n# lambda ± stderr by mu; fixed: "), "{run}");
         let store = Store::open(dir.file("sweep.db")).unwrap();
         let other = store.jobs(Some("other")).unwrap();
-        assert_eq!(other.len(), 2);
-        assert!(other.iter().all(|j| j.state == JobState::Pending), "{run}");
-        // `sweep run --sweep other` then runs those, and nothing else is left.
+        let states: Vec<JobState> = other.iter().map(|j| j.state).collect();
+        assert_eq!(states, [JobState::Failed, JobState::Pending], "{run}");
+        // `sweep run --sweep other` then runs the one left, and nothing else is left.
         let rest = dir.ok(&["run", "--sweep", "other", "--workers", "1"]);
-        assert_eq!(done_ids(&rest).len(), 2, "{rest}");
+        assert_eq!(done_ids(&rest), [2], "{rest}");
         assert!(
             rest.stdout
-                .contains("sweep other: 0 pending, 0 running, 2 done"),
+                .contains("sweep other: 0 pending, 0 running, 1 done, 1 failed"),
             "{rest}"
         );
         let unknown = dir.sweep(&["run", "--sweep", "nope"]);

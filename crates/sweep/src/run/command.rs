@@ -38,6 +38,8 @@ use crate::worker;
 pub const TICK: Duration = Duration::from_secs(1);
 /// Smallest `--stale-after`: several heartbeats, so a live job is never taken over.
 pub const MIN_STALE_AFTER: f64 = 5.0;
+/// The longest the run's writes wait for another process's lock, whatever `--stale-after`.
+pub const MAX_LOCK_WAIT_S: f64 = 3600.0;
 /// Most `--workers`: a thread each; far more than any machine has cores, and far fewer than
 /// the threads a process may start.
 pub const MAX_WORKERS: usize = 1024;
@@ -112,7 +114,10 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
     // lock as long as its jobs may go without a heartbeat (beyond it they look dead to other
     // runs anyway): by default longer than this program's longest transaction, a `sweep plan`
     // of 10^6 jobs (~30 s), so that planning into a running sweep's store does not stop it.
-    store.set_busy_timeout(Duration::from_secs_f64(settings.stale_after))?;
+    // (At most an hour: SQLite's timeout is in milliseconds of an i32.)
+    store.set_busy_timeout(Duration::from_secs_f64(
+        settings.stale_after.min(MAX_LOCK_WAIT_S),
+    ))?;
     let sweep = settings.sweep.as_deref();
     if let Err(e) = store.jobs(sweep) {
         return Err(db::sweep_error(&store, e));
@@ -134,7 +139,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
     }
     // A job can also fail for good at a claim: the takeover of a dead process's job that has
     // no attempt left. The run counts those from the store.
-    let failed_before = store.status()?.counts.failed;
+    let failed_before = failed_count(&store, sweep)?;
     let (tx, rx) = mpsc::channel();
     signals::listen(tx.clone()).context("cannot install the Ctrl-C handler")?;
     let mut slots = Vec::with_capacity(settings.workers);
@@ -174,8 +179,8 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
             c.join_workers();
             let t = &c.tally;
             let released = plural(t.released, "job");
-            let failed = match c.store.status() {
-                Ok(s) => t.failed_in_run(s.counts.failed, failed_before),
+            let failed = match failed_count(&c.store, c.settings.sweep.as_deref()) {
+                Ok(now) => t.failed_in_run(now, failed_before),
                 Err(_) => t.failed,
             };
             c.progress.line(&format!(
@@ -203,7 +208,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
                  {} running, {} done, {} failed",
                 t.done, t.failed, t.retried, shown.pending, shown.running, shown.done, shown.failed
             ));
-            let failed = t.failed_in_run(counts.failed, failed_before);
+            let failed = t.failed_in_run(shown.failed, failed_before);
             if failed > 0 {
                 eprintln!(
                     "error: {} failed after {}; see `sweep status` (`sweep run --max-attempts \
@@ -220,6 +225,19 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
     }
+}
+
+/// The failed jobs of the sweep run (`None`: of the store).
+fn failed_count(store: &granular_store::Store, sweep: Option<&str>) -> Result<u64> {
+    let status = store.status()?;
+    Ok(match sweep {
+        Some(name) => status
+            .sweeps
+            .iter()
+            .find(|s| s.name == name)
+            .map_or(0, |s| s.counts.failed),
+        None => status.counts.failed,
+    })
 }
 
 /// Now, in unix seconds: the clock of claims and heartbeats.

@@ -215,7 +215,10 @@ impl Coordinator {
                 .store
                 .fail_abandoned(unix_now(), s.stale_after, s.max_attempts)?;
             for (job, error, attempts) in abandoned {
-                self.tally.count_failure(attempts);
+                // A job of another sweep than the one run is said, not counted as this run's.
+                if self.runs(job)? {
+                    self.tally.count_failure(attempts);
+                }
                 self.progress.warn(&format!(
                     "job {job}: failed: {error}; its checkpoint is kept \
                      (`sweep run --max-attempts {}` resumes it)",
@@ -340,6 +343,14 @@ impl Coordinator {
 }
 
 impl Coordinator {
+    /// Whether `job` is one this run runs (of its `--sweep`, or any).
+    pub(super) fn runs(&self, job: JobId) -> Result<bool> {
+        Ok(match self.settings.sweep.as_deref() {
+            None => true,
+            Some(name) => self.store.jobs(Some(name))?.iter().any(|j| j.id == job),
+        })
+    }
+
     /// Jobs (of the sweep run) running under workers that are not ours.
     pub(super) fn running_elsewhere(&self) -> Result<usize> {
         let ours: Vec<&str> = self.slots.iter().map(|s| s.worker.as_str()).collect();
