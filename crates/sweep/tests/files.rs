@@ -175,8 +175,9 @@ mod run_flags {
             1,
             "nothing ran"
         );
-        // An interval beyond what the clock holds means never (it panicked before).
-        let run = dir.sweep(&["run", "--checkpoint-every", "1e30"]);
+        // An interval beyond what the clock holds means never (it panicked before), and a
+        // staleness beyond SQLite's timeout waits an hour for locks at most (it panicked too).
+        let run = dir.sweep(&["run", "--checkpoint-every", "1e30", "--stale-after", "1e20"]);
         assert_eq!(run.code, Some(0), "{run}");
         assert_eq!(dir.store().status().unwrap().counts.done, 1, "{run}");
     }
