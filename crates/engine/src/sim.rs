@@ -220,6 +220,13 @@ const FROZEN_SPEED_RATIO: f64 = 1e3;
 /// mean free path hold 0.45 spheres on average there.
 const CELL_TUNED_PHI: f64 = 0.01;
 
+/// Cells per side of the grid a scene starts with: its `cell_size` (or the automatic one) in
+/// the box edge, at least 1, at most [`crate::cells::MAX_PER_SIDE`].
+pub fn cells_per_side_for(scene: &Scene) -> usize {
+    let w = scene.cell_size.unwrap_or_else(|| auto_cell_size(scene.phi));
+    ((scene.box_length() / w).floor() as usize).clamp(1, crate::cells::MAX_PER_SIDE)
+}
+
 /// The cell width chosen for a density when the scene does not fix it: a quarter of the mean
 /// free path, but no wider than cells holding as many spheres on average as those at
 /// `CELL_TUNED_PHI` (0.45), and never below the diameter. Fewer cell crossings per collision
@@ -311,8 +318,7 @@ impl Engine {
     /// An engine for `scene` with no spheres yet (for `new` and for restoring snapshots).
     pub(crate) fn empty(scene: Scene, rng: Xoshiro256PlusPlus) -> Engine {
         let l = scene.box_length();
-        let w = scene.cell_size.unwrap_or_else(|| auto_cell_size(scene.phi));
-        let m = ((l / w).floor() as usize).clamp(1, crate::cells::MAX_PER_SIDE);
+        let m = cells_per_side_for(&scene);
         let n = scene.n;
         let rule = CollisionRule::new(scene.e, scene.beta0, scene.mu, scene.inertia);
         let half_n = n as f64 / 2.0;

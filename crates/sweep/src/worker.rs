@@ -198,16 +198,24 @@ pub fn available_memory() -> Option<f64> {
     Some(kib * 1024.0)
 }
 
+/// The most memory one cell of the neighbour grid takes, with its ghost layer (its head and
+/// padded index, ~9 bytes; with a margin). A fine grid of a dilute gas, set by `cell_size`,
+/// may hold far more cells than spheres.
+pub const PEAK_BYTES_PER_CELL: f64 = 16.0;
+
 /// Why a scene cannot run in `available` bytes of memory, if it cannot.
 pub fn too_large(scene: &Scene, available: Option<f64>) -> Option<String> {
-    let need = scene.n as f64 * PEAK_BYTES_PER_SPHERE;
+    let padded = (granular_engine::sim::cells_per_side_for(scene) + 2) as f64;
+    let cells = padded.powi(3) * PEAK_BYTES_PER_CELL;
+    let need = scene.n as f64 * PEAK_BYTES_PER_SPHERE + cells;
     let available = available?;
     (need > available).then(|| {
         format!(
-            "{} spheres need about {:.1} GB of memory ({PEAK_BYTES_PER_SPHERE:.0} bytes a sphere); \
-             the machine has {:.1} GB available",
+            "{} spheres need about {:.1} GB of memory ({PEAK_BYTES_PER_SPHERE:.0} bytes a sphere \
+             and {:.1} GB for the cells); the machine has {:.1} GB available",
             scene.n,
             need / 1e9,
+            cells / 1e9,
             available / 1e9
         )
     })
@@ -379,15 +387,22 @@ mod tests {
 
     #[test]
     fn a_scene_beyond_the_memory_available_is_named_with_its_need() {
-        let scene = Scene::new(10_000_000, 0.01, 0.9, 0.0, 1.0);
+        let mut scene = Scene::new(10_000_000, 0.01, 0.9, 0.0, 1.0);
         let why = too_large(&scene, Some(1e9)).unwrap();
         assert_eq!(
             why,
-            "10000000 spheres need about 4.0 GB of memory (400 bytes a sphere); the machine \
-             has 1.0 GB available"
+            "10000000 spheres need about 4.4 GB of memory (400 bytes a sphere and 0.4 GB for \
+             the cells); the machine has 1.0 GB available"
         );
         assert!(too_large(&scene, Some(8e9)).is_none());
         assert!(too_large(&scene, None).is_none());
+        // Unit cells in a dilute gas (L = 806): 808³ padded cells, 8.4 GB, for 40 MB of
+        // spheres.
+        scene.n = 100_000;
+        scene.phi = 1e-4;
+        scene.cell_size = Some(1.0);
+        let why = too_large(&scene, Some(8e9)).unwrap();
+        assert!(why.contains("and 8.4 GB for the cells"), "{why}");
         assert!(available_memory().is_none_or(|m| m > 0.0));
     }
 
