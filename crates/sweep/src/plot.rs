@@ -47,9 +47,11 @@ fn tick_label(v: f64, lo: f64, hi: f64) -> String {
 
 /// Refuses values whose range no axis can span (from −1e308 to 1e308 the span overflows,
 /// and plotters would lay out ticks for ever), naming them; an empty range (no finite
-/// value) is left to the caller.
+/// value) is left to the caller. The axis pads the range, and a legend band may widen it up
+/// to 2.5 times: the ends and the span must stay finite four times over.
 fn spannable(what: &str, lo: f64, hi: f64) -> Result<()> {
-    if lo.is_finite() && hi.is_finite() && !(hi - lo).is_finite() {
+    let roomy = [lo, hi, hi - lo].iter().all(|v| (4.0 * v).is_finite());
+    if lo.is_finite() && hi.is_finite() && !roomy {
         anyhow::bail!(
             "plot: the values of {what} span more than an axis can ({} to {}); nothing drawn",
             crate::table::fmt_sig(lo, 3),
@@ -807,7 +809,9 @@ mod tests {
     #[test]
     fn a_range_beyond_what_a_float_spans_is_refused() {
         assert!(spannable("x", -1e308, 1e308).is_err());
-        assert!(spannable("x", 0.0, 1e308).is_ok());
+        // Finite, but not once padded.
+        assert!(spannable("x", 0.0, 1.5e308).is_err());
+        assert!(spannable("x", 0.0, 1e307).is_ok());
         assert!(spannable("x", f64::INFINITY, f64::NEG_INFINITY).is_ok());
     }
 
