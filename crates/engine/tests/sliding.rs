@@ -14,7 +14,7 @@
 //! drawn from the Maxwellian at `T = θ = 1`, and over the first 0.02 collisions per sphere
 //! only ~4% of the collisions involve a sphere that has collided before. The test counts the
 //! sliding collisions there (the engine's `sliding` counter) for three frictions on both
-//! sides of the half-and-half point, and asks for agreement within 4 binomial standard
+//! sides of the half-and-half point and a fourth at another inertia, and asks for agreement within 4 binomial standard
 //! errors plus 0.01 for that small bias. A wrong friction factor in Eq. 9 (say `1+𝓘` for
 //! `1+𝓘⁻¹`, or a missing `1+e`), the contact velocity without the spins, or the branch
 //! taken the wrong way round each move the fraction by 0.1 or more.
