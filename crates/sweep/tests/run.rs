@@ -722,7 +722,7 @@ mod lock {
         dir.write("g.json", &grid("w", 300, 1000, "0.1, 1", 1));
         dir.ok(&["plan", "g.json"]);
         let args = ["run", "--workers", "1"];
-        let child = dir.spawn(&args);
+        let mut child = dir.spawn(&args);
         let store = dir.store();
         util::wait_for("a running job", PATIENCE, || {
             util::jobs(&store)
@@ -736,6 +736,11 @@ mod lock {
         // exit 1, and nothing written.
         let plan = dir.spawn(&["plan", "g.json"]);
         std::thread::sleep(granular_store::BUSY_TIMEOUT + Duration::from_secs(2));
+        // Its jobs take about a second: still there after 12 s, the run waited for the lock.
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the run ended under the lock"
+        );
         raw.execute_batch("COMMIT").unwrap();
         let plan = util::finish(plan, &["plan", "g.json"]);
         assert_eq!(plan.code, Some(1), "{plan}");
