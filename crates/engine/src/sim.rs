@@ -1387,8 +1387,8 @@ impl Engine {
     }
 
     /// Whether every target standard error of the scene is reached (never without targets),
-    /// each by an error from a confirmed blocking plateau ([`crate::stats::Estimate::plateau_confirmed`]),
-    /// so that the errors themselves are sound.
+    /// each with confidence ([`crate::stats::Estimate::surely_below`]: by an error from a
+    /// confirmed blocking plateau, with room for its own scatter).
     fn targets_reached(&self) -> bool {
         if self.scene.targets.is_empty() || self.blocks.len() < 16 {
             return false;

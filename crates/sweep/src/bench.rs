@@ -129,8 +129,7 @@ fn check(a: &BenchArgs) -> Result<Vec<(&'static str, Scene)>, UsageError> {
                 UsageError(format!("invalid value '{n}' for --n (scene {name}): {e}"))
             })?;
             // Nor one beyond the memory left, whose allocation would abort the bench.
-            let memory = crate::worker::available_memory();
-            if let Some(why) = crate::worker::too_large(&s, memory) {
+            if let Some(why) = crate::worker::too_large_here(&s) {
                 return Err(UsageError(format!(
                     "--n {n} (scene {name}) cannot run here: {why}"
                 )));

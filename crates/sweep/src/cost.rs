@@ -164,8 +164,7 @@ fn calibration_run(scene: &Scene) -> Option<(f64, f64)> {
 /// The speed of `scene`'s density from `runs`, the calibrations of an estimate (one per φ):
 /// that of the density's if there is one, else of new runs, kept in `runs`, of the first,
 /// middle and last of the scenes of `all` (the estimate's jobs, in order) at that density,
-/// since the cost of a collision varies along a grid too (an inelastic collapse at e = 0 runs
-/// ~10 times as fast as e = 0.9); `None` if a run fails.
+/// since the cost of a collision varies along a grid too; `None` if a run fails.
 pub fn calibrated_speed<'a>(
     runs: &mut Vec<(f64, Speed)>,
     scene: &Scene,

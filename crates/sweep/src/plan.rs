@@ -437,9 +437,8 @@ fn estimate(store: &granular_store::Store, plan: &Plan) -> Result<()> {
         writeln!(std::io::stdout(), "{note}")?;
     }
     // Jobs that cannot run on this machine (each fails when its worker takes it).
-    let available = crate::worker::available_memory();
     if let Some((scene, _)) = left.iter().max_by_key(|(s, _)| s.n) {
-        if let Some(why) = crate::worker::too_large(scene, available) {
+        if let Some(why) = crate::worker::too_large_here(scene) {
             writeln!(
                 std::io::stdout(),
                 "note: the largest jobs cannot run here: {why}"

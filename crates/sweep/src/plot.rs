@@ -23,11 +23,11 @@ use crate::scene::Param;
 
 const SIZE: (u32, u32) = (900, 620);
 
-/// The symbol of a statistic or parameter, for axis labels.
 /// The label of a tick at `v` on a linear axis from `lo` to `hi`: every tick with the same
-/// decimals, as many as the finest tick spacing that plotters takes (1, 2 or 5 times a
-/// power of ten, for at most ten labels: from a tenth of the span on) needs, so that no two ticks read alike (0.00992, 0.00994, …; 20.05, 20.10, …). Far from 1
-/// (below 10^−3 or from 10^6 on) in scientific notation, with the digits that need.
+/// decimals, as many as the finest tick spacing that plotters takes (1, 2 or 5 times a power
+/// of ten, for at most ten labels: from a tenth of the span on) needs, so that no two ticks
+/// read alike (0.00992, 0.00994, …; 20.05, 20.10, …). Far from 1 (below 10^−3 or from 10^6
+/// on) in scientific notation, with the digits that need.
 fn tick_label(v: f64, lo: f64, hi: f64) -> String {
     let span = (hi - lo).abs();
     let top = lo.abs().max(hi.abs());
@@ -61,6 +61,7 @@ fn spannable(what: &str, lo: f64, hi: f64) -> Result<()> {
     Ok(())
 }
 
+/// The symbol of a statistic or parameter, for axis labels.
 fn symbol(name: &str) -> String {
     let comp = |c: &str| {
         match c {
@@ -530,8 +531,8 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
 
 /// The lines of theory drawn with a statistic's series (dashed, in the legend): Eq. 15 with
 /// `ratio` against `beta0` (the constant-β model, so only where a series is at `μ = ∞`; over
-/// the β of the data within [−1, 1], at the grid's moment of inertia: none when it varies), `Λ = 1/3` of uncorrelated
-/// directions with `lambda`, and the Gaussian's `κ = 3`, `α = 2`, `δ = 1/2` with the
+/// the β of the data within [−1, 1], at the grid's moment of inertia: none when it varies),
+/// `Λ = 1/3` of uncorrelated directions with `lambda`, and the Gaussian's `κ = 3`, `α = 2`, `δ = 1/2` with the
 /// kurtoses and the tail fits (Eqs. 19–21). Each as (label, points) on the drawn axes:
 /// `x_range` the whole axis, `data` the finite x of the data (as drawn).
 fn theory_lines(
@@ -690,6 +691,8 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
             spannable(&name, x0, x1)?;
             spannable(&name, y0, y1)?;
             let (ypad, xpad) = (((y1 - y0) * 0.08).max(1e-9), ((x1 - x0) * 0.02).max(1e-9));
+            // The drawn y axis.
+            let (ylo, yhi) = (y0 - ypad, y1 + ypad);
             let title = if panels == 1 {
                 format!("{} of job {}", a.what, job.0)
             } else {
@@ -700,7 +703,7 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                 .margin(12)
                 .x_label_area_size(40)
                 .y_label_area_size(64)
-                .build_cartesian_2d((x0 - xpad)..(x1 + xpad), (y0 - ypad)..(y1 + ypad))?;
+                .build_cartesian_2d((x0 - xpad)..(x1 + xpad), ylo..yhi)?;
             // The quantity: one column names itself; the components of a distribution share
             // the axis of the distribution's function.
             let y_name = match a.what.as_str() {
@@ -712,7 +715,6 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                 _ if cols.len() == 1 => cols[0].clone(),
                 _ => a.what.clone(),
             };
-            let (ylo, yhi) = (y0 - ypad, y1 + ypad);
             let y_fmt = move |v: &f64| {
                 if log_y {
                     crate::table::fmt_sig(10f64.powf(*v), 2)
@@ -737,7 +739,7 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                                 / std::f64::consts::LN_10,
                         )
                     })
-                    .filter(|p| p.1 >= y0 - ypad)
+                    .filter(|p| p.1 >= ylo)
                     .collect();
                 chart
                     .draw_series(LineSeries::new(gauss, BLACK.stroke_width(1)))?
@@ -755,14 +757,13 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                     .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
                 // On the log axis the bar runs from log(P − σ) to log(P + σ); one whose
                 // lower end is at or below zero reaches the bottom of the axis.
-                let bottom = y0 - ypad;
                 let bar = |&(x, y, e): &(f64, f64, f64)| {
                     if log_y {
                         let p = 10f64.powf(y);
                         let lo = if p - e > 0.0 {
-                            (p - e).log10().max(bottom)
+                            (p - e).log10().max(ylo)
                         } else {
-                            bottom
+                            ylo
                         };
                         (x, lo, y, (p + e).log10())
                     } else {

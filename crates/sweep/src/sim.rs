@@ -102,7 +102,7 @@ pub fn run(a: &SimArgs) -> Result<()> {
     // The observables echoed as a stored job spells them (the default set named, a target's
     // observable added): the same set the engine measures.
     crate::scene::canonicalise(&mut scene);
-    if let Some(why) = crate::worker::too_large(&scene, crate::worker::available_memory()) {
+    if let Some(why) = crate::worker::too_large_here(&scene) {
         anyhow::bail!("the scene cannot run here: {why}");
     }
     let start = Instant::now();

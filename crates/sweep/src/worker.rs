@@ -203,6 +203,11 @@ pub fn available_memory() -> Option<f64> {
 /// may hold far more cells than spheres.
 pub const PEAK_BYTES_PER_CELL: f64 = 16.0;
 
+/// Why a scene cannot run in the memory this machine has available now, if it cannot.
+pub fn too_large_here(scene: &Scene) -> Option<String> {
+    too_large(scene, available_memory())
+}
+
 /// Why a scene cannot run in `available` bytes of memory, if it cannot.
 pub fn too_large(scene: &Scene, available: Option<f64>) -> Option<String> {
     let padded = (granular_engine::sim::cells_per_side_for(scene) + 2) as f64;
@@ -244,7 +249,7 @@ fn run_job(slot: usize, order: Order, tx: &Sender<Msg>) {
     };
     // A job beyond the memory left would abort the whole process (and every other job of
     // the run) at its allocation: it fails alone, with the numbers, instead.
-    if let Some(error) = too_large(&scene, available_memory()) {
+    if let Some(error) = too_large_here(&scene) {
         send(Msg::Failed { slot, job, error });
         return;
     }

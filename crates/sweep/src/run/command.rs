@@ -23,7 +23,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use anyhow::{Context, Result};
 use granular_engine::RESULTS_VERSION;
-use granular_store::worker_id;
+use granular_store::{worker_id, StateCounts};
 
 use super::coordinator::{Coordinator, End, Slot};
 use crate::args::RunArgs;
@@ -118,7 +118,8 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
     store.set_busy_timeout(Duration::from_secs_f64(
         settings.stale_after.min(MAX_LOCK_WAIT_S),
     ))?;
-    let sweep = settings.sweep.as_deref();
+    let sweep_name = settings.sweep.clone();
+    let sweep = sweep_name.as_deref();
     if let Err(e) = store.jobs(sweep) {
         return Err(db::sweep_error(&store, e));
     }
@@ -139,7 +140,7 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
     }
     // A job can also fail for good at a claim: the takeover of a dead process's job that has
     // no attempt left. The run counts those from the store.
-    let failed_before = failed_count(&store, sweep)?;
+    let failed_before = counts_of(&store.status()?, sweep).failed;
     let (tx, rx) = mpsc::channel();
     signals::listen(tx.clone()).context("cannot install the Ctrl-C handler")?;
     let mut slots = Vec::with_capacity(settings.workers);
@@ -179,8 +180,8 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
             c.join_workers();
             let t = &c.tally;
             let released = plural(t.released, "job");
-            let failed = match failed_count(&c.store, c.settings.sweep.as_deref()) {
-                Ok(now) => t.failed_in_run(now, failed_before),
+            let failed = match c.store.status() {
+                Ok(s) => t.failed_in_run(counts_of(&s, sweep).failed, failed_before),
                 Err(_) => t.failed,
             };
             c.progress.line(&format!(
@@ -193,16 +194,9 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
         End::Finished => {
             c.join_workers();
             let t = &c.tally;
-            let status = c.store.status()?;
-            let counts = status.counts;
             // With --sweep, the states of that sweep's jobs.
-            let (whose, shown) = match &c.settings.sweep {
-                Some(name) => {
-                    let of = status.sweeps.iter().find(|s| &s.name == name);
-                    (format!("sweep {name}"), of.map_or(counts, |s| s.counts))
-                }
-                None => ("store".to_string(), counts),
-            };
+            let shown = counts_of(&c.store.status()?, sweep);
+            let whose = sweep.map_or("store".to_string(), |name| format!("sweep {name}"));
             c.progress.line(&format!(
                 "finished: {} done, {} failed, {} retried in this run; {whose}: {} pending, \
                  {} running, {} done, {} failed",
@@ -227,17 +221,16 @@ pub fn run(args: &RunArgs) -> Result<ExitCode> {
     }
 }
 
-/// The failed jobs of the sweep run (`None`: of the store).
-fn failed_count(store: &granular_store::Store, sweep: Option<&str>) -> Result<u64> {
-    let status = store.status()?;
-    Ok(match sweep {
+/// The jobs per state of the sweep run (`None`: of the store).
+fn counts_of(status: &granular_store::Status, sweep: Option<&str>) -> StateCounts {
+    match sweep {
         Some(name) => status
             .sweeps
             .iter()
             .find(|s| s.name == name)
-            .map_or(0, |s| s.counts.failed),
-        None => status.counts.failed,
-    })
+            .map_or_else(StateCounts::default, |s| s.counts),
+        None => status.counts,
+    }
 }
 
 /// Now, in unix seconds: the clock of claims and heartbeats.
