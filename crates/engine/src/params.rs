@@ -319,11 +319,11 @@ impl Scene {
         for (name, &target) in &self.targets {
             let o = Observable::from_name(name)
                 .map_err(|_| SceneError::UnknownObservable(name.clone()))?;
-            if o.is_curve() {
+            if o.is_curve() || !o.has_stderr() {
                 return Err(SceneError::OutOfRange {
                     field: "targets",
                     value: name.clone(),
-                    expected: "the name of a scalar observable".into(),
+                    expected: "the name of a scalar observable with a standard error".into(),
                 });
             }
             if !(target.is_finite() && target > 0.0) {
@@ -392,6 +392,15 @@ impl Scene {
                 .keys()
                 .filter_map(|k| Observable::from_name(k).ok()),
         );
+        // A tail exponent comes with the upper end of its fit, on which it depends.
+        let tails: Vec<Observable> = list
+            .iter()
+            .filter_map(|o| match *o {
+                Observable::Alpha(c) | Observable::Delta(c) => Some(Observable::TailMax(c)),
+                _ => None,
+            })
+            .collect();
+        list.extend(tails);
         crate::observables::ObservableSet::from_slice(&list)
     }
 }
@@ -452,6 +461,28 @@ pub mod mu_serde {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::observables::Comp;
+
+    /// A tail exponent brings the upper end of its fit; nothing else does, and the end takes
+    /// no target.
+    #[test]
+    fn a_tail_fit_reports_its_range() {
+        let mut s = Scene::new(1000, 0.01, 0.9, 0.0, f64::INFINITY);
+        s.observables = vec![Observable::T, Observable::Delta(Comp::Omz)];
+        let set = s.observable_set();
+        assert!(set.has(Observable::TailMax(Comp::Omz)));
+        assert!(!set.has(Observable::TailMax(Comp::Cx)));
+        s.observables = vec![Observable::T, Observable::Vdf];
+        assert!(!s
+            .observable_set()
+            .any(|o| matches!(o, Observable::TailMax(_))));
+        s.targets.insert("tail_xmax.Cx".into(), 0.1);
+        let msg = s.validate().unwrap_err().to_string();
+        assert!(
+            msg.contains("tail_xmax.Cx") && msg.contains("standard error"),
+            "{msg}"
+        );
+    }
 
     #[test]
     fn defaults_are_valid_and_ranges_are_checked() {

@@ -379,12 +379,12 @@ fn targets(v: &Value, path: &str) -> Result<Value, String> {
     for (name, t) in map {
         let scalars: Vec<String> = Observable::all()
             .into_iter()
-            .filter(|o| !o.is_curve())
+            .filter(|o| !o.is_curve() && o.has_stderr())
             .map(Observable::name)
             .collect();
         if !scalars.contains(name) {
             return Err(format!(
-                "{path}.{name}: not a scalar observable (known: {})",
+                "{path}.{name}: not a scalar observable with a standard error (known: {})",
                 scalars.join(", ")
             ));
         }
@@ -653,6 +653,10 @@ mod tests {
             (
                 r#""targets": {"vdf": 1}"#,
                 "targets.vdf: not a scalar observable",
+            ),
+            (
+                r#""targets": {"tail_xmax.Cx": 0.1}"#,
+                "targets.tail_xmax.Cx: not a scalar observable with a standard error",
             ),
             (r#""extra": 1"#, "extra: unknown field"),
             (

@@ -518,7 +518,9 @@ impl Output<'_> {
         let mut right = vec![true; width + 7];
         right[width + 6] = false;
         let mut t = Table::new(self.columns(), right);
-        let diagnostic = DIAGNOSTICS.contains(&self.stat);
+        // Diagnostics and the tails' fit ranges have no standard error.
+        let no_stderr = DIAGNOSTICS.contains(&self.stat)
+            || Observable::from_name(self.stat).is_ok_and(|o| !o.has_stderr());
         let mut previous: Option<&[Param]> = None;
         for row in self.rows {
             if previous.is_some_and(|k| k != row.key.as_slice()) {
@@ -528,8 +530,7 @@ impl Output<'_> {
             let mut cells: Vec<String> = row.key.iter().map(Param::show).collect();
             cells.push(row.x.show());
             cells.push(fmt_sig(row.mean, 5));
-            // A diagnostic (`steady`, `drift_z`, `tc_fraction`) has no standard error.
-            cells.push(if diagnostic && row.stderr.is_nan() {
+            cells.push(if no_stderr && row.stderr.is_nan() {
                 "-".to_string()
             } else {
                 fmt_sig(row.stderr, 2)
@@ -645,6 +646,42 @@ mod tests {
         assert_eq!(scatter_error(&[0.1, 0.1, 0.1]), 0.0);
         assert_eq!(scatter_error(&[3.0, 5.0]), 1.0);
         assert!(scatter_error(&[2.0]).is_nan() && scatter_error(&[]).is_nan());
+    }
+
+    /// A missing standard error reads `-` for the statistics that have none, and `NaN` for
+    /// the others, where it says that something went wrong.
+    #[test]
+    fn only_statistics_without_an_error_show_it_as_a_dash() {
+        let row = Row {
+            key: vec![],
+            x: Param::Num(0.5),
+            mean: 4.55,
+            stderr: f64::NAN,
+            scatter: f64::NAN,
+            replicas: 1,
+            steady: 1,
+            cpp: 100.0,
+            wall_s: 1.0,
+        };
+        let rows = [row];
+        let cells = |stat: &str| -> Vec<String> {
+            let out = Output {
+                stat,
+                by: "beta0",
+                keys: &[],
+                fixed: &[],
+                rows: &rows,
+            }
+            .table();
+            let line = out.lines().find(|l| l.trim_start().starts_with("0.5 "));
+            line.expect("the row")
+                .split_whitespace()
+                .map(str::to_string)
+                .collect()
+        };
+        assert_eq!(cells("tail_xmax.Cx")[2], "-");
+        assert_eq!(cells("drift_z")[2], "-");
+        assert_ne!(cells("alpha.Cx")[2], "-");
     }
 
     #[test]

@@ -34,6 +34,15 @@ pub fn canonicalise(scene: &mut Scene) {
     );
     obs.sort();
     obs.dedup();
+    // The upper end of a tail fit comes with its `alpha` or `delta` (`Scene::observable_set`):
+    // named beside them it asks for nothing more, and leaves the job's identity as it was.
+    let implied = |c| obs.contains(&Observable::Alpha(c)) || obs.contains(&Observable::Delta(c));
+    let implied: Vec<Observable> = obs
+        .iter()
+        .copied()
+        .filter(|o| matches!(*o, Observable::TailMax(c) if implied(c)))
+        .collect();
+    obs.retain(|o| !implied.contains(o));
     scene.observables = obs;
 }
 
@@ -226,6 +235,24 @@ mod tests {
         let mut c = b.clone();
         c.seed = 2;
         assert_ne!(scene_hash(&canonical_json(&c)), scene_hash(&jb));
+    }
+
+    /// The end of a tail fit named beside its exponent changes no job: `all` (which names
+    /// both) is the job it was before the end was reported. Named alone, it stays.
+    #[test]
+    fn a_tail_fits_end_beside_its_exponent_is_implied() {
+        use granular_engine::observables::Comp;
+        let mut a = Scene::new(100, 0.01, 0.9, 0.0, f64::INFINITY);
+        a.observables = vec![Observable::Alpha(Comp::Cx), Observable::TailMax(Comp::Cx)];
+        let mut b = a.clone();
+        b.observables = vec![Observable::Alpha(Comp::Cx)];
+        canonicalise(&mut a);
+        canonicalise(&mut b);
+        assert_eq!(canonical_json(&a), canonical_json(&b));
+        let mut c = a.clone();
+        c.observables = vec![Observable::T, Observable::TailMax(Comp::Omz)];
+        canonicalise(&mut c);
+        assert!(c.observables.contains(&Observable::TailMax(Comp::Omz)));
     }
 
     #[test]

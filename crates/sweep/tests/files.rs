@@ -358,7 +358,7 @@ mod refused {
         dir.ok(&["run", "--workers", "1"]);
         let before = std::fs::read(dir.file("sweep.db")).unwrap();
         std::fs::create_dir(dir.file("dir.svg")).unwrap();
-        let cases: [(&[&str], &str); 12] = [
+        let cases: [(&[&str], &str); 13] = [
             (
                 &["plot", "lambda", "--by", "mu", "-o", "dir.svg"],
                 "error: --output: dir.svg: is a directory\n",
@@ -386,6 +386,11 @@ mod refused {
             (
                 &["sim", "--target", "bogus=1"],
                 "error: invalid value 'bogus=1' for --target: unknown observable \"bogus\"",
+            ),
+            (
+                &["sim", "--target", "tail_xmax.Cx=0.1"],
+                "error: invalid value 'tail_xmax.Cx' for --target: expected the name of a scalar \
+                 observable with a standard error\n",
             ),
             (
                 &["sim", "--target", "lambda=0.1", "--target", "lambda=0.2"],

@@ -6,7 +6,9 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use super::layout::{CellGrid, Layout, CELL_BINS, VDF_BINS};
-use super::vdf::{bin_centre, bin_width, deviation, folded, kurtosis, tail_fit, tail_mask};
+use super::vdf::{
+    bin_centre, bin_width, deviation, folded, kurtosis, tail_fit, tail_mask, tail_xmax,
+};
 use super::{Comp, Observable};
 use crate::params::Scene;
 use crate::stats::{Blocks, Estimate};
@@ -75,14 +77,7 @@ pub fn scalar(o: Observable, lay: &Layout, blocks: &Blocks, scene: &Scene) -> Es
             Some(h) if !blocks.is_empty() => {
                 // The bins of the fit are chosen once, from all samples, and kept fixed in the
                 // jackknife replicas.
-                let mean = blocks.mean();
-                let p = folded(&mean[h..h + VDF_BINS]);
-                let samples = blocks.samples() as f64;
-                let counts: Vec<f64> = p
-                    .iter()
-                    .map(|v| 2.0 * v * bin_width() * n * samples)
-                    .collect();
-                let mask = tail_mask(&p, &counts);
+                let mask = fit_bins(h, blocks, n);
                 let want_alpha = matches!(o, Observable::Alpha(_));
                 blocks.estimate(|m| {
                     let (a, d) = tail_fit(&folded(&m[h..h + VDF_BINS]), &mask);
@@ -93,6 +88,13 @@ pub fn scalar(o: Observable, lay: &Layout, blocks: &Blocks, scene: &Scene) -> Es
                     }
                 })
             }
+            _ => nan,
+        },
+        Observable::TailMax(c) => match l.hist[c.index()] {
+            Some(h) if !blocks.is_empty() => Estimate {
+                mean: tail_xmax(&fit_bins(h, blocks, n)),
+                ..nan
+            },
             _ => nan,
         },
         Observable::CollisionFrequency => blocks.estimate(|m| 2.0 * m[l.dcoll] / (n * m[l.dt])),
@@ -121,6 +123,19 @@ pub fn scalar(o: Observable, lay: &Layout, blocks: &Blocks, scene: &Scene) -> Es
         },
         _ => nan,
     }
+}
+
+/// The bins of the tail fit of the histogram at `h` (`vdf::tail_mask`), from the mean of all
+/// samples.
+fn fit_bins(h: usize, blocks: &Blocks, n: f64) -> Vec<bool> {
+    let mean = blocks.mean();
+    let p = folded(&mean[h..h + VDF_BINS]);
+    let samples = blocks.samples() as f64;
+    let counts: Vec<f64> = p
+        .iter()
+        .map(|v| 2.0 * v * bin_width() * n * samples)
+        .collect();
+    tail_mask(&p, &counts)
 }
 
 /// The symmetrised pressure tensor from the kinetic sums `Σ C_a C_b / V` (xx, yy, zz, xy, xz,

@@ -137,6 +137,7 @@ impl Layout {
             sampled(c)
                 && (set.has(Observable::Alpha(c))
                     || set.has(Observable::Delta(c))
+                    || set.has(Observable::TailMax(c))
                     || set.has(Observable::Vdf))
         };
         let corr_pairs: Vec<(Comp, Comp)> = set

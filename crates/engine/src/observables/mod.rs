@@ -93,6 +93,10 @@ pub enum Observable {
     Alpha(Comp),
     /// `delta.Cx` …: prefactor of the stretched-exponential tail, Eq. 21.
     Delta(Comp),
+    /// `tail_xmax.Cx` …: the largest `x` of the bins that the fit of `alpha` and `delta`
+    /// reached (its upper end, which grows with the counts). Measured with either of them.
+    /// No standard error: it is a property of the fit, not an average.
+    TailMax(Comp),
     /// `collision_frequency`: collisions per particle per unit time.
     CollisionFrequency,
     /// `pressure`: trace/3 of the pressure tensor, kinetic + collisional.
@@ -144,6 +148,7 @@ impl Observable {
         v.extend(Comp::ALL.map(Kurtosis));
         v.extend(Comp::ALL.map(Alpha));
         v.extend(Comp::ALL.map(Delta));
+        v.extend(Comp::ALL.map(TailMax));
         v.extend([CollisionFrequency, Pressure]);
         v.extend([(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)].map(|(a, b)| Stress(a, b)));
         v.extend([Viscosity, N1, N2, DissipationRate, SlidingFraction]);
@@ -170,6 +175,7 @@ impl Observable {
             Kurtosis(c) => format!("kurtosis.{}", c.name()),
             Alpha(c) => format!("alpha.{}", c.name()),
             Delta(c) => format!("delta.{}", c.name()),
+            TailMax(c) => format!("tail_xmax.{}", c.name()),
             CollisionFrequency => "collision_frequency".into(),
             Pressure => "pressure".into(),
             Stress(a, b) => format!("pressure.{}{}", AXES[a as usize], AXES[b as usize]),
@@ -196,6 +202,12 @@ impl Observable {
     pub fn is_curve(self) -> bool {
         use Observable::*;
         matches!(self, Vdf | Cells | Profile | Gr | Corr(..) | Evolution)
+    }
+
+    /// False for the scalars that have no standard error ([`Observable::TailMax`]), true
+    /// for every other scalar.
+    pub fn has_stderr(self) -> bool {
+        !matches!(self, Observable::TailMax(_))
     }
 
     /// Parses a query name.

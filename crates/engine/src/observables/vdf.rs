@@ -67,6 +67,20 @@ pub fn tail_mask(p: &[f64], counts: &[f64]) -> Vec<bool> {
         .collect()
 }
 
+/// The centre of the outermost bin of a tail fit's `mask` (the folded bins' centres
+/// `(k + ½) w`), NaN when the fit has fewer than three bins and so no result. The fit's lower
+/// end is fixed (`ln x ≥ 1`); its upper end moves out as the counts grow, and with it `α`,
+/// since `ln(−ln(P/P(0)))` is a straight line in `ln x` only for an exact stretched exponential.
+pub fn tail_xmax(mask: &[bool]) -> f64 {
+    if mask.iter().filter(|&&m| m).count() < 3 {
+        return f64::NAN;
+    }
+    match mask.iter().rposition(|&m| m) {
+        Some(k) => (k as f64 + 0.5) * bin_width(),
+        None => f64::NAN,
+    }
+}
+
 /// Least-squares fit of `ln(−ln(P(x)/P(0))) = ln δ + α ln x` over the masked bins of the folded
 /// density `p` (Eq. 21); `(α, δ)`, NaN with fewer than three bins. `P(0)` is the first folded
 /// bin, `|x| < w`.
@@ -131,6 +145,28 @@ mod tests {
                 "{centre} vs {expected} at {x}"
             );
         }
+    }
+
+    /// The upper end of the fit of a Gaussian sample of `m` values: the bin where the expected
+    /// folded count `2 φ(x) w m` falls to the floor, `x* = √(2 ln(2 w m / (25 √(2π))))`, within
+    /// a bin; NaN when too few bins beyond `x = e` reach the floor.
+    #[test]
+    fn the_fit_ends_where_the_counts_reach_the_floor() {
+        let w = bin_width();
+        let frac: Vec<f64> = (0..VDF_BINS)
+            .map(|b| gaussian_bin_mean(bin_centre(b), w) * w)
+            .collect();
+        let p = folded(&frac);
+        for m in [1e5, 1e7, 1e9] {
+            let counts: Vec<f64> = p.iter().map(|v| 2.0 * v * w * m).collect();
+            let got = tail_xmax(&tail_mask(&p, &counts));
+            let two_pi = 2.0 * std::f64::consts::PI;
+            let expected = (2.0 * (2.0 * w * m / (TAIL_MIN_COUNTS * two_pi.sqrt())).ln()).sqrt();
+            assert!((got - expected).abs() <= w, "{m}: {got} vs {expected}");
+        }
+        // 10^3 values leave about 2 counts at x = e: no fit.
+        let counts: Vec<f64> = p.iter().map(|v| 2.0 * v * w * 1e3).collect();
+        assert!(tail_xmax(&tail_mask(&p, &counts)).is_nan());
     }
 
     /// Exact bin probabilities of a stretched exponential are fitted back to their α, δ.
