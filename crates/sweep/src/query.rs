@@ -335,7 +335,10 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
         .collect();
     let mut rows: Vec<Row> = runs
         .into_iter()
-        .map(|(key, x, same)| {
+        .map(|(key, x, mut same)| {
+            // In the order of their seeds, so that the sums (and their last digit) do not
+            // depend on the order in which the jobs were planned.
+            same.sort_by(|a, b| get(a, "seed").order(&get(b, "seed")));
             let r = same.len() as f64;
             let means: Vec<f64> = same.iter().map(|p| p.mean).collect();
             Row {

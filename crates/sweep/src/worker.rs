@@ -299,7 +299,11 @@ fn run_job(slot: usize, order: Order, tx: &Sender<Msg>) {
             Ok(Status::Finished) => {
                 let report = engine.report();
                 let wall_s = wall();
-                series.extend(outcome::series(&engine, sync_index(&engine), wall_s));
+                // A run stopped by its targets stops at a synchronisation point, which the
+                // engine has counted; one at its end of collisions has passed none since the
+                // last point.
+                let idx = sync_index(&engine).saturating_sub(u32::from(engine.stopped_by_target()));
+                series.extend(outcome::series(&engine, idx, wall_s));
                 let outcome = Outcome {
                     scalars: outcome::scalars(&report, wall_s),
                     series,

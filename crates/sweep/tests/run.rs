@@ -288,6 +288,16 @@ mod end_to_end {
             "{:?}",
             lambda(5)
         );
+        // A run stopped by its target numbers its series points 0, 1, … without a gap, the
+        // last at its end.
+        for job in [5, 6] {
+            let series = store.series(granular_store::JobId(job)).unwrap();
+            let idx: BTreeSet<u32> = series.iter().map(|p| p.idx).collect();
+            let last = idx.iter().max().copied().unwrap();
+            assert_eq!(idx, (0..=last).collect(), "job {job}");
+            let end = series.iter().find(|p| p.idx == last).unwrap();
+            assert_eq!(end.collisions_per_particle, lambda(job).2, "job {job}");
+        }
         // `export` gives each done job's run record: whether a target stopped it, and its
         // counters.
         let export = dir.ok(&["export", "--format", "json"]);
@@ -325,6 +335,46 @@ mod end_to_end {
         // One sweep alone has no repeats.
         let q = dir.ok(&["query", "lambda", "--by", "mu", "--sweep", "c"]);
         assert_eq!(q.stderr, "", "{q}");
+    }
+}
+
+// Replicas combine to the same digits whatever order their jobs were planned in.
+mod replicas {
+    use super::*;
+
+    /// The columns of `query STAT --by mu --format csv` but the run time, which no seed fixes.
+    fn rows(dir: &Dir, stat: &str) -> Vec<Vec<String>> {
+        let q = dir.ok(&["query", stat, "--by", "mu", "--format", "csv"]);
+        let mut lines = q.stdout.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let wall = header.iter().position(|&c| c == "wall_s").unwrap();
+        lines
+            .map(|l| {
+                let mut cells: Vec<String> = l.split(',').map(str::to_string).collect();
+                cells.remove(wall);
+                cells
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_grid_of_replicas_and_its_seeds_planned_one_by_one_backwards_query_alike() {
+        let all = reference("replicas-all", &grid("a", 200, 400, "0.1, \"inf\"", 6));
+        let one = Dir::new("replicas-one");
+        for seed in (3..9).rev() {
+            let name = format!("s{seed}");
+            let text = grid(&name, 200, 400, "0.1, \"inf\"", 1)
+                .replace("\"seed\": 3", &format!("\"seed\": {seed}"));
+            one.write(&format!("{name}.json"), &text);
+            one.ok(&["plan", &format!("{name}.json")]);
+        }
+        one.ok(&["run", "--workers", "2"]);
+        assert_same_numbers(&all.store(), &one.store());
+        for stat in ["T", "lambda", "drift_z"] {
+            let (a, b) = (rows(&all, stat), rows(&one, stat));
+            assert_eq!(a.len(), 2, "{stat}: {a:?}");
+            assert_eq!(a, b, "{stat}");
+        }
     }
 }
 

@@ -265,10 +265,18 @@ impl Coordinator {
             ClaimOrigin::Stale {
                 previous_worker,
                 last_heartbeat,
-            } => self.progress.line(&format!(
-                "{text}: taken over from {previous_worker}, silent for {}",
-                fmt_duration(unix_now() - last_heartbeat)
-            )),
+            } => {
+                let silent = unix_now() - last_heartbeat;
+                // A heartbeat far ahead of this clock (another machine's, or a clock set back)
+                // is taken as stale (`docs/store.md`), and is no silence.
+                let heard = if silent < 0.0 {
+                    format!("its heartbeat {} in the future", fmt_duration(-silent))
+                } else {
+                    format!("silent for {}", fmt_duration(silent))
+                };
+                self.progress
+                    .line(&format!("{text}: taken over from {previous_worker}, {heard}"))
+            }
             ClaimOrigin::Failed { last_error } => self.progress.line(&format!(
                 "{text}: failed before, retried (attempt {} of {}); last error: {last_error}",
                 claim.attempts, self.settings.max_attempts
