@@ -27,11 +27,21 @@ use crate::vec3::{norm2, sub};
 /// just ended (one heating by orders of magnitude from T = 1, as at φ ≤ 10^-3), which took
 /// fewer samples, or none, before. Every other job is unchanged (the paper's scenes, heating
 /// ones included, to the bit), so the version, which would send them all to be run again,
-/// stays.
+/// stays. So too when runs on which the TC model fires often ([`TC_FRACTION_MAX`]) came to be
+/// flagged not steady: their numbers are unchanged, and a store's older `steady` of such a run
+/// reads 1.
 pub const RESULTS_VERSION: u32 = 1;
 
 /// Largest |z| of the half-run drift test that still counts as steady.
 pub const DRIFT_Z_MAX: f64 = 4.0;
+
+/// Largest share of collisions that the TC model may make elastic in a run whose numbers
+/// count as the scene's. Where it fires more, the gas is near an inelastic collapse and the
+/// numbers depend on `tc`: at φ = 0.1, N = 1000, the collision frequency at tc = 10⁻⁶ and
+/// 10⁻⁸ differs by 0.3% of itself (within its errors) where the model fires on 0.1% of
+/// collisions (e = 0.3), by 7% (4 errors) at 0.6–0.9% (e = 0.25), and by 17% at 3% (e = 0.2).
+/// The paper's scenes stay below 10⁻⁵.
+pub const TC_FRACTION_MAX: f64 = 2e-3;
 
 /// What a run measured.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -105,6 +115,20 @@ impl Engine {
                 Some(_) => None,
             }
         };
+        let tc_fraction =
+            self.counters.tc_collisions as f64 / self.counters.collisions.max(1) as f64;
+        let steady_reason = steady_reason.or_else(|| {
+            (tc_fraction > TC_FRACTION_MAX).then(|| {
+                format!(
+                    "the TC model made {:.2}% of the collisions elastic (more than {}%): near \
+                     an inelastic collapse the numbers depend on tc = {}, not on the scene \
+                     alone",
+                    100.0 * tc_fraction,
+                    100.0 * TC_FRACTION_MAX,
+                    crate::params::fmt_value(self.scene.tc)
+                )
+            })
+        });
         let (energy_drift, momentum_drift) = self.conservation();
         Report {
             collisions_per_particle: self.collisions_per_particle(),

@@ -20,6 +20,14 @@ fn strongly_inelastic_dense_gas_runs_through_collapse() {
     assert!(all_finite(&r));
     assert!(r.counters.tc_collisions > 0, "the TC model never fired");
     assert!(min_pair_distance(&e) > 1.0 - 1e-6);
+    // It fired so often that the numbers are the model's: flagged, with the share.
+    let fired = r.counters.tc_collisions as f64 / r.collisions as f64;
+    assert!(fired > granular_engine::report::TC_FRACTION_MAX, "{fired}");
+    let reason = r.steady_reason.clone().unwrap_or_default();
+    assert!(
+        !r.steady && reason.contains("the TC model made"),
+        "{reason}"
+    );
 }
 
 /// The same gas without the TC model collapses (McNamara & Young): collisions come ever
@@ -339,6 +347,8 @@ fn the_default_tc_model_leaves_the_papers_numbers_alone() {
         fired < 1e-4,
         "the TC model fired on {fired} of the collisions"
     );
+    let reason = by_default.steady_reason.clone().unwrap_or_default();
+    assert!(!reason.contains("TC model"), "{reason}");
     s.tc *= 1e-3;
     s.seed += 1;
     let (_, smaller) = run(&s);

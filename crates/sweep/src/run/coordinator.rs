@@ -274,8 +274,9 @@ impl Coordinator {
                 } else {
                     format!("silent for {}", fmt_duration(silent))
                 };
-                self.progress
-                    .line(&format!("{text}: taken over from {previous_worker}, {heard}"))
+                self.progress.line(&format!(
+                    "{text}: taken over from {previous_worker}, {heard}"
+                ))
             }
             ClaimOrigin::Failed { last_error } => self.progress.line(&format!(
                 "{text}: failed before, retried (attempt {} of {}); last error: {last_error}",
