@@ -45,6 +45,25 @@ fn tick_label(v: f64, lo: f64, hi: f64) -> String {
     format!("{v:.decimals$}")
 }
 
+/// The label of a tick at `u = log10 μ` on a log axis spanning `span` decades: over a decade
+/// or more, only the decades are labelled (the half-decade ticks in between would read as
+/// values of the data: 0.32 beside a μ of 0.3), each as the plain number (0.01, 0.1, 1, 10)
+/// or, beyond 10^±4, as a power of ten; over less, every tick, with two significant digits.
+fn decade_label(u: f64, span: f64) -> String {
+    let k = u.round();
+    if span < 1.0 {
+        return crate::table::fmt_sig(10f64.powf(u), 2);
+    }
+    if (u - k).abs() > 1e-6 {
+        return String::new();
+    }
+    match k as i32 {
+        k @ 0..=4 => format!("{}", 10u64.pow(k as u32)),
+        k @ -4..=-1 => format!("{:.*}", (-k) as usize, 10f64.powi(k)),
+        k => format!("1e{k}"),
+    }
+}
+
 /// Refuses values whose range no axis can span (from −1e308 to 1e308 the span overflows,
 /// and plotters would lay out ticks for ever), naming them; an empty range (no finite
 /// value) is left to the caller. The axis pads the range, and a legend band may widen it up
@@ -85,6 +104,9 @@ fn symbol(name: &str) -> String {
         };
     }
     match name {
+        "Cx" | "Cy" | "Cz" | "Omx" | "Omy" | "Omz" => return comp(name),
+        "ux" => "u_x",
+        "T" => "T",
         "lambda" => "Λ",
         "ratio" => "θ/(θ+T)",
         "theta" => "θ",
@@ -297,7 +319,15 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
             (l.min(t(x)), h.max(t(x)))
         });
     let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
-    let span = (hi - lo).max(if log { 1.0 } else { 1e-9 });
+    // One value alone is drawn in the middle of an axis of some width (a decade on the log
+    // axis), not of a span of rounding that no tick label can tell apart.
+    let (lo, hi) = if hi > lo {
+        (lo, hi)
+    } else {
+        let w = if log { 1.0 } else { (0.2 * hi.abs()).max(0.1) };
+        (lo - 0.5 * w, hi + 0.5 * w)
+    };
+    let span = hi - lo;
     let has_inf = c
         .rows
         .iter()
@@ -385,7 +415,7 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
             if has_inf && *u > inf_at - 0.1 * span {
                 String::new()
             } else if log {
-                crate::table::fmt_sig(10f64.powf(*u), 2)
+                decade_label(*u, span)
             } else {
                 tick_label(*u, x_min, x_max)
             }
@@ -433,6 +463,7 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
                     )
                 });
         }
+        let mut hollow: Vec<(f64, f64, bool, RGBAColor)> = Vec::new();
         for (i, (key, rows)) in series.iter().enumerate() {
             let color = Palette99::pick(i).to_rgba();
             let label = if c.keys.is_empty() {
@@ -468,24 +499,23 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
                 .legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
                 });
-            // Filled where the run was steady, hollow where it was not.
-            let style = |steady: bool| {
-                if steady {
-                    color.filled()
-                } else {
-                    color.stroke_width(2)
-                }
-            };
+            // Filled where the run was steady; hollow where it was not, drawn after every
+            // series (below), so that no other marker hides one.
             chart.draw_series(
                 pts.iter()
-                    .filter(|p| !p.3)
-                    .map(|&(x, y, _, _, steady)| Circle::new((x, y), 4, style(steady))),
+                    .filter(|p| !p.3 && p.4)
+                    .map(|&(x, y, ..)| Circle::new((x, y), 4, color.filled())),
             )?;
             // A square of pixels, as the circles are: in data units its sides would follow
             // the axes' ranges, which for one finite μ beside ∞ are far from equal.
-            chart.draw_series(pts.iter().filter(|p| p.3).map(|&(x, y, _, _, steady)| {
-                EmptyElement::at((x, y)) + Rectangle::new([(-4, -4), (4, 4)], style(steady))
+            chart.draw_series(pts.iter().filter(|p| p.3 && p.4).map(|&(x, y, ..)| {
+                EmptyElement::at((x, y)) + Rectangle::new([(-4, -4), (4, 4)], color.filled())
             }))?;
+            hollow.extend(
+                pts.iter()
+                    .filter(|p| !p.4)
+                    .map(|&(x, y, _, at_inf, _)| (x, y, at_inf, color)),
+            );
             chart.draw_series(
                 pts.iter()
                     .filter(|p| p.2.is_finite())
@@ -493,6 +523,22 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
                         ErrorBar::new_vertical(x, y - e, y, y + e, color.stroke_width(1), 8)
                     }),
             )?;
+        }
+        // The runs not steady, a size larger, white inside, over everything else.
+        for &(x, y, at_inf, color) in &hollow {
+            let (fill, ring) = (WHITE.filled(), color.stroke_width(2));
+            if at_inf {
+                let r = [(-5, -5), (5, 5)];
+                chart.draw_series(std::iter::once(
+                    EmptyElement::at((x, y)) + Rectangle::new(r, fill) + Rectangle::new(r, ring),
+                ))?;
+            } else {
+                chart.draw_series(std::iter::once(
+                    EmptyElement::at((x, y))
+                        + Circle::new((0, 0), 5, fill)
+                        + Circle::new((0, 0), 5, ring),
+                ))?;
+            }
         }
         chart
             .configure_series_labels()
@@ -560,7 +606,12 @@ fn theory_lines(
             .map(|(_, v)| v.clone())
             .or_else(|| crate::scene::default_params().get("inertia").cloned())
             .filter(|_| !c.keys.iter().any(|k| k == "inertia"));
-        let (b0, b1) = (data.0.max(-1.0), data.1.min(1.0));
+        // Over the β of the data; for one β alone, over the axis.
+        let (b0, b1) = if data.1 > data.0 {
+            (data.0.max(-1.0), data.1.min(1.0))
+        } else {
+            (x_range.0.max(-1.0), x_range.1.min(1.0))
+        };
         if let (Some(Param::Num(inertia)), true) = (inertia, b0 < b1) {
             let pts = (0..=100)
                 .map(|k| {
@@ -598,12 +649,15 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
     if let Some(note) = crate::outcome::version_note([&row]) {
         eprintln!("note: {note}");
     }
-    // The `run` record sits among the curves in the store, but is no curve.
-    let curves: Vec<_> = store
+    // The `run` record sits among the curves in the store, but is no curve; it says whether
+    // the run was steady.
+    let (runs, curves): (Vec<_>, Vec<_>) = store
         .curves(job)?
         .into_iter()
-        .filter(|c| c.name != crate::outcome::RUN_CURVE)
-        .collect();
+        .partition(|c| c.name == crate::outcome::RUN_CURVE);
+    let unsteady = runs
+        .first()
+        .and_then(|r| crate::outcome::steady_reason(&r.payload));
     let names: Vec<String> = curves.iter().map(|c| c.name.clone()).collect();
     let stored = curves.into_iter().find(|c| c.name == a.what).ok_or_else(|| {
         UsageError(format!(
@@ -617,33 +671,54 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
     let log_y = a.what == "vdf";
     // The scene the curve belongs to, over the whole figure (a store's scene that no longer
     // parses is named by its job alone).
-    let scene = crate::scene::parse_stored(&row.scene)
-        .map(|s| crate::scene::label(&s))
-        .unwrap_or_default();
+    let parsed = crate::scene::parse_stored(&row.scene).ok();
+    let scene = parsed.as_ref().map(crate::scene::label).unwrap_or_default();
+    // The imposed shear profile u_x = γ(y − L/2), drawn with the measured one.
+    let imposed = parsed.as_ref().map(|s| (s.shear, s.box_length()));
     render(&a.output, |root| {
         root.fill(&WHITE)?;
+        // A run that was not steady says so under the figure, with the reason.
+        let root = &match &unsteady {
+            Some(why) => {
+                let (top, foot) = root.split_vertically(SIZE.1 - 22);
+                foot.draw(&Text::new(
+                    format!("not steady: {why}"),
+                    (12, 4),
+                    ("sans-serif", 13).into_font().color(&RED),
+                ))?;
+                top
+            }
+            None => root.clone(),
+        };
         let root = &if scene.is_empty() {
             root.clone()
         } else {
             root.titled(&scene, ("sans-serif", 16))?
         };
         let columns: Vec<&String> = curve.y.keys().collect();
-        let panels = if a.what == "profile" || a.what == "cells" || a.what == "evolution" {
-            columns.len().max(1)
-        } else {
-            1
-        };
-        let areas = if panels == 1 {
-            vec![root.clone()]
-        } else {
-            root.split_evenly((panels.div_ceil(2), 2))
+        // One panel a column for profiles, cells and the evolution; the distributions of the
+        // velocities and of the spins side by side, each on its own axes.
+        let groups: Vec<Vec<&String>> =
+            if a.what == "profile" || a.what == "cells" || a.what == "evolution" {
+                columns.iter().map(|c| vec![*c]).collect()
+            } else {
+                let (spins, velocities): (Vec<&String>, Vec<&String>) =
+                    columns.iter().partition(|c| c.starts_with("Om"));
+                [velocities, spins]
+                    .into_iter()
+                    .filter(|g| !g.is_empty())
+                    .collect()
+            };
+        let panels = groups.len().max(1);
+        let areas = match panels {
+            1 => vec![root.clone()],
+            2 if a.what != "profile" && a.what != "cells" && a.what != "evolution" => {
+                root.split_evenly((1, 2))
+            }
+            _ => root.split_evenly((panels.div_ceil(2), 2)),
         };
         for (p, area) in areas.iter().enumerate().take(panels) {
-            let cols: Vec<&String> = if panels == 1 {
-                columns.clone()
-            } else {
-                vec![columns[p]]
-            };
+            let cols: Vec<&String> = groups.get(p).cloned().unwrap_or_default();
             let ty = |v: f64| {
                 if log_y {
                     (v > 0.0).then(|| v.log10())
@@ -682,21 +757,47 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                     (l.min(p.0), h.max(p.0))
                 });
             let reach = |p: &(f64, f64, f64)| if log_y || !p.2.is_finite() { 0.0 } else { p.2 };
+            // D(x) is measured well at low velocities, the double well of Eq. 18; beyond
+            // |x| = 3 its few counts would set the axis (points there may leave it).
+            let scaled = |p: &&&(f64, f64, f64)| a.what != "dev" || p.0.abs() <= 3.0;
             let (y0, y1) = all
                 .iter()
+                .filter(scaled)
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
                     (l.min(p.1 - reach(p)), h.max(p.1 + reach(p)))
                 });
+            // A profile that should be flat (φ, T, θ) against its mean, on an axis of at least
+            // ±10% of it, so that its noise does not fill the panel as structure would.
+            let flat_mean = (a.what == "profile" && cols.len() == 1 && cols[0] != "ux")
+                .then(|| all.iter().map(|p| p.1).sum::<f64>() / all.len() as f64)
+                .filter(|m| m.is_finite() && *m > 0.0);
+            let (y0, y1) = match flat_mean {
+                Some(m) => (y0.min(0.9 * m), y1.max(1.1 * m)),
+                None => (y0, y1),
+            };
             let name = format!("curve {} of job {}", a.what, job.0);
             spannable(&name, x0, x1)?;
             spannable(&name, y0, y1)?;
             let (ypad, xpad) = (((y1 - y0) * 0.08).max(1e-9), ((x1 - x0) * 0.02).max(1e-9));
             // The drawn y axis.
             let (ylo, yhi) = (y0 - ypad, y1 + ypad);
+            // Points of D(x) beyond it are left out, not drawn at its edge.
+            let pts: Vec<Vec<(f64, f64, f64)>> = pts
+                .into_iter()
+                .map(|ps| {
+                    ps.into_iter()
+                        .filter(|p| (ylo..=yhi).contains(&p.1))
+                        .collect()
+                })
+                .collect();
             let title = if panels == 1 {
                 format!("{} of job {}", a.what, job.0)
+            } else if cols.len() == 1 {
+                format!("{} of job {}: {}", a.what, job.0, symbol(cols[0]))
+            } else if cols[0].starts_with("Om") {
+                format!("{} of job {}: spins", a.what, job.0)
             } else {
-                format!("{} of job {}: {}", a.what, job.0, cols[0])
+                format!("{} of job {}: velocities", a.what, job.0)
             };
             let mut chart = ChartBuilder::on(area)
                 .caption(title, ("sans-serif", if panels == 1 { 22 } else { 16 }))
@@ -711,23 +812,51 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                 "dev" => "D(x) = P(x)/φ(x) − 1".to_string(),
                 "tail" => "ln(−ln(P(x)/P(0)))".to_string(),
                 // The distributions over the cells of a cell's T, φ and θ to the mean's.
-                "cells" if cols.len() == 1 => format!("P({0}_k/{0})", cols[0]),
-                _ if cols.len() == 1 => cols[0].clone(),
+                "cells" if cols.len() == 1 => format!("P({0}_k/{0})", symbol(cols[0])),
+                _ if cols.len() == 1 => symbol(cols[0]),
                 _ => a.what.clone(),
+            };
+            let x_name = match curve.x_name.as_str() {
+                "x" => "x = ζ/σ".to_string(),
+                "ln_x" => "ln x".to_string(),
+                "collisions_per_particle" => "collisions per particle".to_string(),
+                other => symbol(other),
             };
             let y_fmt = move |v: &f64| {
                 if log_y {
-                    crate::table::fmt_sig(10f64.powf(*v), 2)
+                    decade_label(*v, yhi - ylo)
                 } else {
                     tick_label(*v, ylo, yhi)
                 }
             };
+            let (xlo, xhi) = (x0 - xpad, x1 + xpad);
+            let x_fmt = move |v: &f64| tick_label(*v, xlo, xhi);
             chart
                 .configure_mesh()
-                .x_desc(curve.x_name.as_str())
+                .x_desc(x_name.as_str())
                 .y_desc(y_name.as_str())
+                .x_label_formatter(&x_fmt)
                 .y_label_formatter(&y_fmt)
                 .draw()?;
+            if let Some(m) = flat_mean {
+                chart.draw_series(DashedLineSeries::new(
+                    vec![(xlo, m), (xhi, m)],
+                    6,
+                    4,
+                    BLACK.mix(0.7).stroke_width(1),
+                ))?;
+            }
+            if let (true, Some((gamma, l))) = (a.what == "profile" && cols == ["ux"], imposed) {
+                chart.draw_series(DashedLineSeries::new(
+                    vec![
+                        (xlo, gamma * (xlo - 0.5 * l)),
+                        (xhi, gamma * (xhi - 0.5 * l)),
+                    ],
+                    6,
+                    4,
+                    BLACK.mix(0.7).stroke_width(1),
+                ))?;
+            }
             if log_y {
                 // The unit Gaussian φ(x) of Eq. 18.
                 let gauss: Vec<(f64, f64)> = (0..=400)
@@ -748,12 +877,21 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
             }
             for (i, (col, ps)) in cols.iter().zip(&pts).enumerate() {
                 let color = Palette99::pick(i).to_rgba();
+                // A time series (thousands of points) is a line; the other curves are points.
+                let dots = a.what != "evolution";
+                if !dots {
+                    chart.draw_series(LineSeries::new(
+                        ps.iter().map(|&(x, y, _)| (x, y)),
+                        color.stroke_width(1),
+                    ))?;
+                }
                 chart
                     .draw_series(
                         ps.iter()
+                            .filter(|_| dots)
                             .map(|&(x, y, _)| Circle::new((x, y), 2, color.filled())),
                     )?
-                    .label(col.as_str())
+                    .label(symbol(col))
                     .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
                 // On the log axis the bar runs from log(P − σ) to log(P + σ); one whose
                 // lower end is at or below zero reaches the bottom of the axis.
@@ -774,9 +912,18 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                     |(x, lo, y, hi)| ErrorBar::new_vertical(x, lo, y, hi, color.stroke_width(1), 4),
                 ))?;
             }
-            if panels == 1 {
+            if cols.len() > 1 {
+                // Where the curve leaves room: above the distribution's tails, between the
+                // wells of D(x), above the rising tail data.
+                let place = match a.what.as_str() {
+                    "vdf" => SeriesLabelPosition::UpperRight,
+                    "dev" => SeriesLabelPosition::UpperMiddle,
+                    "tail" => SeriesLabelPosition::UpperLeft,
+                    _ => SeriesLabelPosition::MiddleRight,
+                };
                 chart
                     .configure_series_labels()
+                    .position(place)
                     .background_style(WHITE.mix(0.8))
                     .border_style(BLACK)
                     .draw()?;
@@ -849,6 +996,20 @@ mod tests {
         }
         assert_eq!(tick_label(1e-17, -1.0, 1.0), "0.0");
         assert_eq!(tick_label(2e6, 1e6, 3e6), "2.0e6");
+    }
+
+    /// Over a decade or more only the decades are labelled, as plain numbers; within one,
+    /// every tick.
+    #[test]
+    fn a_log_axis_is_labelled_at_its_decades() {
+        let labels: Vec<String> = (-4..=2).map(|k| decade_label(f64::from(k), 3.0)).collect();
+        assert_eq!(labels, ["0.0001", "0.001", "0.01", "0.1", "1", "10", "100"]);
+        assert_eq!(decade_label(-0.5, 3.0), "");
+        assert_eq!(decade_label(0.5 + 1e-12, 1.0), "");
+        assert_eq!(decade_label(-6.0, 8.0), "1e-6");
+        assert_eq!(decade_label(0.5, 0.8), "3.2");
+        // A value from the axis arithmetic a rounding away from a decade.
+        assert_eq!(decade_label(-1.0 + 1e-13, 2.0), "0.1");
     }
 
     /// A row of series `key` (one parameter).

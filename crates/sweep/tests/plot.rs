@@ -32,7 +32,7 @@ fn draws_series_and_curves() {
         dir.join("q.json"),
         r#"{"version": 1, "name": "q", "base": {"n": 80, "phi": 0.02, "e": 1, "beta0": -1,
             "collisions": 300, "discard": 100},
-            "grid": {"mu": [1, "inf"]}, "observables": ["T", "lambda"]}"#,
+            "grid": {"mu": [1, "inf"]}, "observables": ["T", "lambda", "gr"]}"#,
     )
     .unwrap();
     assert_eq!(sweep(&dir, &["plan", "g.json"]).0, 0);
@@ -44,11 +44,17 @@ fn draws_series_and_curves() {
     assert_eq!(code, 0, "{err}");
     let svg = std::fs::read_to_string(dir.join("lambda.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
-    for text in ["Λ against μ", "∞", "0.10", "1.0", "Λ = 1/3 (uncorrelated)"] {
+    for text in ["Λ against μ", "∞", "Λ = 1/3 (uncorrelated)"] {
         assert!(svg.contains(text), "no {text} in the figure");
     }
-    // A point of a run that was not steady is hollow (a circle drawn with a stroke and no
-    // fill), a steady one filled, and the note says so; at μ = ∞ the marker is a square.
+    // The log axis is labelled at its decades alone, as plain numbers.
+    let texts: Vec<&str> = svg.lines().map(str::trim).collect();
+    for tick in ["0.1", "1"] {
+        assert!(texts.contains(&tick), "no tick {tick} in the figure");
+    }
+    // A point of a run that was not steady is hollow (a ring over a white disc, drawn after
+    // every filled marker so that none hides it), a steady one filled, and the note says so;
+    // at μ = ∞ the marker is a square.
     let out = Command::new(env!("CARGO_BIN_EXE_sweep"))
         .args(["query", "lambda", "--by", "mu", "--format", "json"])
         .current_dir(&dir)
@@ -73,12 +79,25 @@ fn draws_series_and_curves() {
         .count();
     assert!(unsteady >= 1, "{points:?}");
     assert_eq!(hollow, unsteady, "{points:?}");
+    let lines: Vec<&str> = svg.lines().collect();
+    let circle = |l: &&str, ring: bool| {
+        l.starts_with("<circle")
+            && l.contains(r#"fill="none""#) == ring
+            && (!ring || l.contains(r#"stroke-width="2""#))
+            && !l.contains(r##"fill="#FFFFFF""##)
+    };
+    let last_filled = lines.iter().rposition(|l| circle(l, false));
+    let first_ring = lines.iter().position(|l| circle(l, true));
+    assert!(first_ring > last_filled, "{svg}");
     // The squares are of pixels, also where one finite μ beside ∞ makes the x range short
     // (sweep q): not of data units, which the axes stretch differently.
     let squares = |svg: &str| {
         svg.lines()
             .filter(|l| l.starts_with("<rect") && !l.contains(r#"width="900""#))
-            .filter(|l| l.contains(r#"width="8" height="8""#))
+            .filter(|l| {
+                l.contains(r#"width="8" height="8""#)
+                    || (l.contains(r#"width="10" height="10""#) && l.contains(r#"fill="none""#))
+            })
             .count()
     };
     assert_eq!(squares(&svg), 2, "{svg}");
@@ -108,6 +127,14 @@ fn draws_series_and_curves() {
             "{curve}"
         );
     }
+    // A curve of a run that was not steady says so, with the reason (job 4, of sweep q).
+    let (code, err) = sweep(&dir, &["plot", "gr", "--job", "4", "-o", "gr4.svg"]);
+    assert_eq!(code, 0, "{err}");
+    let svg = std::fs::read_to_string(dir.join("gr4.svg")).unwrap();
+    assert!(
+        svg.contains("not steady: no dissipation under shear"),
+        "{svg}"
+    );
     // The numbers behind the curves: `export --format json --curves`.
     let out = Command::new(env!("CARGO_BIN_EXE_sweep"))
         .args(["export", "--format", "json", "--curves"])
