@@ -751,8 +751,13 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
             if all.is_empty() {
                 continue;
             }
+            // The distributions over the cells end where they fall below a thousandth of
+            // their peak: their bins run on to 5 times the mean, mostly empty.
+            let peak = all.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+            let shown = |p: &&&(f64, f64, f64)| a.what != "cells" || p.1 >= 1e-3 * peak;
             let (x0, x1) = all
                 .iter()
+                .filter(shown)
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
                     (l.min(p.0), h.max(p.0))
                 });
@@ -781,12 +786,13 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
             let (ypad, xpad) = (((y1 - y0) * 0.08).max(1e-9), ((x1 - x0) * 0.02).max(1e-9));
             // The drawn y axis.
             let (ylo, yhi) = (y0 - ypad, y1 + ypad);
-            // Points of D(x) beyond it are left out, not drawn at its edge.
+            // Points beyond the axes (of D(x), the cells' empty bins) are left out, not
+            // drawn at their edges.
             let pts: Vec<Vec<(f64, f64, f64)>> = pts
                 .into_iter()
                 .map(|ps| {
                     ps.into_iter()
-                        .filter(|p| (ylo..=yhi).contains(&p.1))
+                        .filter(|p| (ylo..=yhi).contains(&p.1) && (x0..=x1).contains(&p.0))
                         .collect()
                 })
                 .collect();
