@@ -668,6 +668,23 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
         ))
     })?;
     let curve = outcome::StoredCurve::decode(&store, job, &stored)?;
+    // The tail fits of the job (Eq. 21), by component: α, δ and the fit's upper end, drawn as
+    // the fitted line over the fitted range on the `tail` curve.
+    let scalars = store.job_scalars(job)?;
+    let scalar = |name: String| {
+        scalars
+            .iter()
+            .find(|s| s.name == name)
+            .map(|s| s.mean)
+            .filter(|v| v.is_finite())
+    };
+    let fit = |col: &str| {
+        Some((
+            scalar(format!("alpha.{col}"))?,
+            scalar(format!("delta.{col}"))?,
+            scalar(format!("tail_xmax.{col}"))?,
+        ))
+    };
     let log_y = a.what == "vdf";
     // The scene the curve belongs to, over the whole figure (a store's scene that no longer
     // parses is named by its job alone).
@@ -899,6 +916,25 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                     )?
                     .label(symbol(col))
                     .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
+                // The fitted line ln δ + α ln x over the bins of the fit, from ln x = 1 to the
+                // fit's upper end.
+                // In black over the points, with short ticks across it at the ends of the
+                // fitted range.
+                if let (true, Some((alpha, delta, xmax))) = (a.what == "tail", fit(col)) {
+                    let line = |u: f64| delta.ln() + alpha * u;
+                    let (u0, u1) = (1.0, xmax.ln());
+                    chart.draw_series(LineSeries::new(
+                        [u0, u1].map(|u| (u, line(u))),
+                        BLACK.stroke_width(1),
+                    ))?;
+                    let tick = 0.02 * (yhi - ylo);
+                    for u in [u0, u1] {
+                        chart.draw_series(LineSeries::new(
+                            [(u, line(u) - tick), (u, line(u) + tick)],
+                            BLACK.stroke_width(1),
+                        ))?;
+                    }
+                }
                 // On the log axis the bar runs from log(P − σ) to log(P + σ); one whose
                 // lower end is at or below zero reaches the bottom of the axis.
                 let bar = |&(x, y, e): &(f64, f64, f64)| {
