@@ -162,9 +162,10 @@ pub struct PlotArgs {
     /// drawn at the right).
     #[arg(long, value_name = "PARAM")]
     pub by: Option<String>,
-    /// The job whose curve to draw (ids as in `sweep export`).
+    /// The job whose curve to draw (ids as in `sweep export`); repeated, the jobs' curves
+    /// drawn together, one panel a column.
     #[arg(long, value_name = "ID", allow_hyphen_values = true)]
-    pub job: Option<i64>,
+    pub job: Vec<i64>,
     /// Only jobs whose parameter KEY equals VALUE (repeatable: a job must match every one).
     #[arg(long = "where", value_name = "KEY=VALUE")]
     pub filters: Vec<String>,

@@ -238,20 +238,23 @@ fn write_replacing(out: &Path, bytes: &[u8]) -> std::io::Result<()> {
 /// `sweep plot`.
 pub fn run(a: &PlotArgs) -> Result<ExitCode> {
     check_output(&a.output)?;
-    match (a.job, &a.by) {
+    match (!a.job.is_empty(), &a.by) {
         // A job is named by its id: a filter would choose nothing, and ignoring it would
         // draw what the user did not ask for.
-        (Some(_), None) if !a.filters.is_empty() || a.sweep.is_some() => Err(UsageError(
-            "plot: --job names one job; --where and --sweep choose the jobs of --by".into(),
+        (true, None) if !a.filters.is_empty() || a.sweep.is_some() => Err(UsageError(
+            "plot: --job names the jobs; --where and --sweep choose the jobs of --by".into(),
         )
         .into()),
-        (Some(job), None) => plot_curve(a, JobId(job)),
-        (None, Some(by)) => plot_series(a, by),
-        (Some(_), Some(_)) => Err(UsageError(
+        (true, None) => {
+            let ids: Vec<JobId> = a.job.iter().map(|&j| JobId(j)).collect();
+            plot_curve(a, &ids)
+        }
+        (false, Some(by)) => plot_series(a, by),
+        (true, Some(_)) => Err(UsageError(
             "plot: give either --by (a statistic's series) or --job (a curve), not both".into(),
         )
         .into()),
-        (None, None) => Err(UsageError(
+        (false, None) => Err(UsageError(
             "plot: give --by PARAM for a statistic, or --job ID for a curve".into(),
         )
         .into()),
@@ -636,13 +639,32 @@ fn theory_lines(
     lines
 }
 
-fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
-    let store = db::open_existing(&a.db.db)?;
+/// A point of a curve: x, y (as drawn) and the error of y.
+type Point = (f64, f64, f64);
+
+/// One job's curve, with what its figure needs.
+struct JobCurve {
+    job: JobId,
+    curve: outcome::StoredCurve,
+    scene: Option<granular_engine::Scene>,
+    /// Why its run was not steady, if it was not.
+    unsteady: Option<String>,
+    /// Its tail fits (Eq. 21) by component: α, δ and the fit's upper end.
+    fits: std::collections::BTreeMap<String, (f64, f64, f64)>,
+}
+
+/// Reads curve `what` of `job`, or says which curves the job has.
+fn load_curve(
+    store: &granular_store::Store,
+    what: &str,
+    job: JobId,
+    db: &Path,
+) -> Result<JobCurve> {
     let Some(row) = store.job(job)? else {
         return Err(UsageError(format!(
             "--job: no job {} in {} (ids as in `sweep export`)",
             job.0,
-            a.db.db.display()
+            db.display()
         ))
         .into());
     };
@@ -659,17 +681,15 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
         .first()
         .and_then(|r| crate::outcome::steady_reason(&r.payload));
     let names: Vec<String> = curves.iter().map(|c| c.name.clone()).collect();
-    let stored = curves.into_iter().find(|c| c.name == a.what).ok_or_else(|| {
+    let stored = curves.into_iter().find(|c| c.name == what).ok_or_else(|| {
         UsageError(format!(
             "plot: job {} has no curve \"{}\" (it has: {}); measure it with observables such as vdf, gr, corr.CxCx, profile",
             job.0,
-            a.what,
+            what,
             if names.is_empty() { "none".to_string() } else { names.join(", ") }
         ))
     })?;
-    let curve = outcome::StoredCurve::decode(&store, job, &stored)?;
-    // The tail fits of the job (Eq. 21), by component: α, δ and the fit's upper end, drawn as
-    // the fitted line over the fitted range on the `tail` curve.
+    let curve = outcome::StoredCurve::decode(store, job, &stored)?;
     let scalars = store.job_scalars(job)?;
     let scalar = |name: String| {
         scalars
@@ -678,64 +698,171 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
             .map(|s| s.mean)
             .filter(|v| v.is_finite())
     };
-    let fit = |col: &str| {
-        Some((
-            scalar(format!("alpha.{col}"))?,
-            scalar(format!("delta.{col}"))?,
-            scalar(format!("tail_xmax.{col}"))?,
-        ))
-    };
+    let fits = curve
+        .y
+        .keys()
+        .filter_map(|col| {
+            let fit = (
+                scalar(format!("alpha.{col}"))?,
+                scalar(format!("delta.{col}"))?,
+                scalar(format!("tail_xmax.{col}"))?,
+            );
+            Some((col.clone(), fit))
+        })
+        .collect();
+    Ok(JobCurve {
+        job,
+        curve,
+        scene: crate::scene::parse_stored(&row.scene).ok(),
+        unsteady,
+        fits,
+    })
+}
+
+/// The scene parameters in the order a figure names them, then any other.
+fn ordered_params(jobs: &[JobCurve]) -> Vec<std::collections::BTreeMap<String, Param>> {
+    jobs.iter()
+        .map(|j| {
+            j.scene
+                .as_ref()
+                .map(crate::scene::params)
+                .unwrap_or_default()
+        })
+        .collect()
+}
+
+/// For several jobs: what they share (the figure's title) and, for each, what sets it
+/// apart (its legend), as `name=value` in the order of the paper's symbols.
+fn shared_and_own(jobs: &[JobCurve]) -> (String, Vec<String>) {
+    let maps = ordered_params(jobs);
+    let first = ["e", "beta0", "mu", "phi", "shear", "n", "inertia", "seed"];
+    let mut keys: Vec<String> = first.iter().map(|k| k.to_string()).collect();
+    for m in &maps {
+        for k in m.keys() {
+            if !keys.contains(k) {
+                keys.push(k.clone());
+            }
+        }
+    }
+    let show = |k: &str, v: &Param| format!("{}={}", symbol(k), v.show());
+    let same = |k: &String| maps.iter().all(|m| m.get(k) == maps[0].get(k));
+    let shared: Vec<String> = keys
+        .iter()
+        .filter(|k| first.contains(&k.as_str()) && same(k))
+        .filter_map(|k| maps[0].get(k).map(|v| show(k, v)))
+        .collect();
+    let own = jobs
+        .iter()
+        .zip(&maps)
+        .map(|(j, m)| {
+            let mut parts: Vec<String> = keys
+                .iter()
+                .filter(|k| !same(k))
+                .filter_map(|k| m.get(k).map(|v| show(k, v)))
+                .collect();
+            parts.push(format!("(job {})", j.job.0));
+            parts.join(" ")
+        })
+        .collect();
+    (shared.join(" "), own)
+}
+
+fn plot_curve(a: &PlotArgs, ids: &[JobId]) -> Result<ExitCode> {
+    let store = db::open_existing(&a.db.db)?;
+    let mut jobs = Vec::new();
+    for &id in ids {
+        if jobs.iter().any(|j: &JobCurve| j.job == id) {
+            return Err(UsageError(format!("--job: job {} given twice", id.0)).into());
+        }
+        jobs.push(load_curve(&store, &a.what, id, &a.db.db)?);
+    }
+    let many = jobs.len() > 1;
     let log_y = a.what == "vdf";
-    // The scene the curve belongs to, over the whole figure (a store's scene that no longer
-    // parses is named by its job alone).
-    let parsed = crate::scene::parse_stored(&row.scene).ok();
-    let scene = parsed.as_ref().map(crate::scene::label).unwrap_or_default();
-    // The imposed shear profile u_x = γ(y − L/2), drawn with the measured one.
-    let imposed = parsed.as_ref().map(|s| (s.shear, s.box_length()));
+    // The figure's title: the job's scene, or what several share; each job's legend entry
+    // names what sets it apart.
+    let (title_params, own) = if many {
+        shared_and_own(&jobs)
+    } else {
+        let label = jobs[0]
+            .scene
+            .as_ref()
+            .map(crate::scene::label)
+            .unwrap_or_default();
+        (label, vec![String::new()])
+    };
+    let job_list = jobs
+        .iter()
+        .map(|j| j.job.0.to_string())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let of_jobs = if many {
+        format!("jobs {job_list}")
+    } else {
+        format!("job {job_list}")
+    };
+    // The columns of every job, in the order of the first to have each.
+    let mut columns: Vec<String> = Vec::new();
+    for j in &jobs {
+        for c in j.curve.y.keys() {
+            if !columns.contains(c) {
+                columns.push(c.clone());
+            }
+        }
+    }
+    let per_column = a.what == "profile" || a.what == "cells" || a.what == "evolution";
+    // One panel a column for profiles, cells, the evolution and several jobs; the
+    // distributions of one job's velocities and spins side by side, each on its own axes.
+    let groups: Vec<Vec<String>> = if per_column || many {
+        columns.iter().map(|c| vec![c.clone()]).collect()
+    } else {
+        let (spins, velocities): (Vec<String>, Vec<String>) =
+            columns.iter().cloned().partition(|c| c.starts_with("Om"));
+        [velocities, spins]
+            .into_iter()
+            .filter(|g| !g.is_empty())
+            .collect()
+    };
+    let notes: Vec<String> = jobs
+        .iter()
+        .filter_map(|j| {
+            j.unsteady.as_ref().map(|why| {
+                if many {
+                    format!("job {} not steady: {why}", j.job.0)
+                } else {
+                    format!("not steady: {why}")
+                }
+            })
+        })
+        .collect();
     render(&a.output, |root| {
         root.fill(&WHITE)?;
         // A run that was not steady says so under the figure, with the reason.
-        let root = &match &unsteady {
-            Some(why) => {
-                let (top, foot) = root.split_vertically(SIZE.1 - 22);
-                foot.draw(&Text::new(
-                    format!("not steady: {why}"),
-                    (12, 4),
-                    ("sans-serif", 13).into_font().color(&RED),
-                ))?;
-                top
-            }
-            None => root.clone(),
-        };
-        let root = &if scene.is_empty() {
+        let root = &if notes.is_empty() {
             root.clone()
         } else {
-            root.titled(&scene, ("sans-serif", 16))?
+            let (top, foot) = root.split_vertically(SIZE.1 - 18 * notes.len() as u32 - 4);
+            for (k, note) in notes.iter().enumerate() {
+                foot.draw(&Text::new(
+                    note.as_str(),
+                    (12, 2 + 18 * k as i32),
+                    ("sans-serif", 13).into_font().color(&RED),
+                ))?;
+            }
+            top
         };
-        let columns: Vec<&String> = curve.y.keys().collect();
-        // One panel a column for profiles, cells and the evolution; the distributions of the
-        // velocities and of the spins side by side, each on its own axes.
-        let groups: Vec<Vec<&String>> =
-            if a.what == "profile" || a.what == "cells" || a.what == "evolution" {
-                columns.iter().map(|c| vec![*c]).collect()
-            } else {
-                let (spins, velocities): (Vec<&String>, Vec<&String>) =
-                    columns.iter().partition(|c| c.starts_with("Om"));
-                [velocities, spins]
-                    .into_iter()
-                    .filter(|g| !g.is_empty())
-                    .collect()
-            };
+        let root = &if title_params.is_empty() {
+            root.clone()
+        } else {
+            root.titled(&title_params, ("sans-serif", 16))?
+        };
         let panels = groups.len().max(1);
         let areas = match panels {
             1 => vec![root.clone()],
-            2 if a.what != "profile" && a.what != "cells" && a.what != "evolution" => {
-                root.split_evenly((1, 2))
-            }
+            2 if !per_column && !many => root.split_evenly((1, 2)),
             _ => root.split_evenly((panels.div_ceil(2), 2)),
         };
         for (p, area) in areas.iter().enumerate().take(panels) {
-            let cols: Vec<&String> = groups.get(p).cloned().unwrap_or_default();
+            let cols: Vec<String> = groups.get(p).cloned().unwrap_or_default();
             let ty = |v: f64| {
                 if log_y {
                     (v > 0.0).then(|| v.log10())
@@ -743,12 +870,16 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                     Some(v)
                 }
             };
-            let mut pts: Vec<Vec<(f64, f64, f64)>> = Vec::new();
-            for col in &cols {
-                let y = &curve.y[*col];
-                let e = curve.err.get(*col);
-                pts.push(
-                    curve
+            // The series of the panel: (job index, column, points (x, y, error)).
+            let mut series: Vec<(usize, &String, Vec<Point>)> = Vec::new();
+            for (ji, j) in jobs.iter().enumerate() {
+                for col in &cols {
+                    let Some(y) = j.curve.y.get(col) else {
+                        continue;
+                    };
+                    let e = j.curve.err.get(col);
+                    let pts = j
+                        .curve
                         .x
                         .iter()
                         .zip(y)
@@ -761,10 +892,11 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                             ty(y).map(|yy| (x, yy, err))
                         })
                         .filter(|p| p.0.is_finite() && p.1.is_finite())
-                        .collect(),
-                );
+                        .collect();
+                    series.push((ji, col, pts));
+                }
             }
-            let all: Vec<&(f64, f64, f64)> = pts.iter().flatten().collect();
+            let all: Vec<&(f64, f64, f64)> = series.iter().flat_map(|s| &s.2).collect();
             if all.is_empty() {
                 continue;
             }
@@ -788,46 +920,46 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), p| {
                     (l.min(p.1 - reach(p)), h.max(p.1 + reach(p)))
                 });
-            // A profile that should be flat (φ, T, θ) against its mean, on an axis of at least
-            // ±10% of it, so that its noise does not fill the panel as structure would.
-            let flat_mean = (a.what == "profile" && cols.len() == 1 && cols[0] != "ux")
-                .then(|| all.iter().map(|p| p.1).sum::<f64>() / all.len() as f64)
-                .filter(|m| m.is_finite() && *m > 0.0);
-            let (y0, y1) = match flat_mean {
-                Some(m) => (y0.min(0.9 * m), y1.max(1.1 * m)),
-                None => (y0, y1),
-            };
-            let name = format!("curve {} of job {}", a.what, job.0);
+            // A profile that should be flat (φ, T, θ) against each job's mean, on an axis of
+            // at least ±10% of them, so that its noise does not fill the panel as structure
+            // would.
+            let flat = a.what == "profile" && cols.len() == 1 && cols[0] != "ux";
+            let means: Vec<(usize, f64)> = series
+                .iter()
+                .filter(|_| flat)
+                .map(|(ji, _, ps)| (*ji, ps.iter().map(|p| p.1).sum::<f64>() / ps.len() as f64))
+                .filter(|(_, m)| m.is_finite() && *m > 0.0)
+                .collect();
+            let (y0, y1) = means
+                .iter()
+                .fold((y0, y1), |(l, h), &(_, m)| (l.min(0.9 * m), h.max(1.1 * m)));
+            let name = format!("curve {} of {of_jobs}", a.what);
             spannable(&name, x0, x1)?;
             spannable(&name, y0, y1)?;
             let (ypad, xpad) = (((y1 - y0) * 0.08).max(1e-9), ((x1 - x0) * 0.02).max(1e-9));
-            // The drawn y axis.
+            // The drawn axes.
             let (ylo, yhi) = (y0 - ypad, y1 + ypad);
+            let (xlo, xhi) = (x0 - xpad, x1 + xpad);
             // Points beyond the axes (of D(x), the cells' empty bins) are left out, not
             // drawn at their edges.
-            let pts: Vec<Vec<(f64, f64, f64)>> = pts
-                .into_iter()
-                .map(|ps| {
-                    ps.into_iter()
-                        .filter(|p| (ylo..=yhi).contains(&p.1) && (x0..=x1).contains(&p.0))
-                        .collect()
-                })
-                .collect();
-            let title = if panels == 1 {
-                format!("{} of job {}", a.what, job.0)
+            for s in &mut series {
+                s.2.retain(|p| (ylo..=yhi).contains(&p.1) && (x0..=x1).contains(&p.0));
+            }
+            let title = if panels == 1 && !many {
+                format!("{} of {of_jobs}", a.what)
             } else if cols.len() == 1 {
-                format!("{} of job {}: {}", a.what, job.0, symbol(cols[0]))
+                format!("{} of {of_jobs}: {}", a.what, symbol(&cols[0]))
             } else if cols[0].starts_with("Om") {
-                format!("{} of job {}: spins", a.what, job.0)
+                format!("{} of {of_jobs}: spins", a.what)
             } else {
-                format!("{} of job {}: velocities", a.what, job.0)
+                format!("{} of {of_jobs}: velocities", a.what)
             };
             let mut chart = ChartBuilder::on(area)
                 .caption(title, ("sans-serif", if panels == 1 { 22 } else { 16 }))
                 .margin(12)
                 .x_label_area_size(40)
                 .y_label_area_size(64)
-                .build_cartesian_2d((x0 - xpad)..(x1 + xpad), ylo..yhi)?;
+                .build_cartesian_2d(xlo..xhi, ylo..yhi)?;
             // The quantity: one column names itself; the components of a distribution share
             // the axis of the distribution's function.
             let y_name = match a.what.as_str() {
@@ -835,11 +967,11 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                 "dev" => "D(x) = P(x)/φ(x) − 1".to_string(),
                 "tail" => "ln(−ln(P(x)/P(0)))".to_string(),
                 // The distributions over the cells of a cell's T, φ and θ to the mean's.
-                "cells" if cols.len() == 1 => format!("P({0}_k/{0})", symbol(cols[0])),
-                _ if cols.len() == 1 => symbol(cols[0]),
+                "cells" if cols.len() == 1 => format!("P({0}_k/{0})", symbol(&cols[0])),
+                _ if cols.len() == 1 => symbol(&cols[0]),
                 _ => a.what.clone(),
             };
-            let x_name = match curve.x_name.as_str() {
+            let x_name = match jobs[0].curve.x_name.as_str() {
                 "x" => "x = ζ/σ".to_string(),
                 "ln_x" => "ln x".to_string(),
                 "collisions_per_particle" => "collisions per particle".to_string(),
@@ -852,7 +984,6 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                     tick_label(*v, ylo, yhi)
                 }
             };
-            let (xlo, xhi) = (x0 - xpad, x1 + xpad);
             let x_fmt = move |v: &f64| tick_label(*v, xlo, xhi);
             chart
                 .configure_mesh()
@@ -861,24 +992,37 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                 .x_label_formatter(&x_fmt)
                 .y_label_formatter(&y_fmt)
                 .draw()?;
-            if let Some(m) = flat_mean {
+            // Several jobs: a colour each; one job: a colour a column.
+            let color_of =
+                |ji: usize, ci: usize| Palette99::pick(if many { ji } else { ci }).to_rgba();
+            for &(ji, m) in &means {
                 chart.draw_series(DashedLineSeries::new(
                     vec![(xlo, m), (xhi, m)],
                     6,
                     4,
-                    BLACK.mix(0.7).stroke_width(1),
+                    color_of(ji, 0).mix(0.8).stroke_width(1),
                 ))?;
             }
-            if let (true, Some((gamma, l))) = (a.what == "profile" && cols == ["ux"], imposed) {
-                chart.draw_series(DashedLineSeries::new(
-                    vec![
-                        (xlo, gamma * (xlo - 0.5 * l)),
-                        (xhi, gamma * (xhi - 0.5 * l)),
-                    ],
-                    6,
-                    4,
-                    BLACK.mix(0.7).stroke_width(1),
-                ))?;
+            if a.what == "profile" && cols == ["ux"] {
+                // The imposed shear profile u_x = γ(y − L/2) of each scene.
+                let mut imposed: Vec<(f64, f64)> = Vec::new();
+                for s in jobs.iter().filter_map(|j| j.scene.as_ref()) {
+                    let gl = (s.shear, s.box_length());
+                    if !imposed.contains(&gl) {
+                        imposed.push(gl);
+                    }
+                }
+                for (gamma, l) in imposed {
+                    chart.draw_series(DashedLineSeries::new(
+                        vec![
+                            (xlo, gamma * (xlo - 0.5 * l)),
+                            (xhi, gamma * (xhi - 0.5 * l)),
+                        ],
+                        6,
+                        4,
+                        BLACK.mix(0.7).stroke_width(1),
+                    ))?;
+                }
             }
             if log_y {
                 // The unit Gaussian φ(x) of Eq. 18.
@@ -898,8 +1042,9 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                     .label("Gaussian")
                     .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
             }
-            for (i, (col, ps)) in cols.iter().zip(&pts).enumerate() {
-                let color = Palette99::pick(i).to_rgba();
+            for (ci, (ji, col, ps)) in series.iter().enumerate() {
+                let color = color_of(*ji, ci);
+                let label = if many { own[*ji].clone() } else { symbol(col) };
                 // A time series (thousands of points) is a line; the other curves are points.
                 let dots = a.what != "evolution";
                 if !dots {
@@ -914,27 +1059,8 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                             .filter(|_| dots)
                             .map(|&(x, y, _)| Circle::new((x, y), 2, color.filled())),
                     )?
-                    .label(symbol(col))
+                    .label(label)
                     .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
-                // The fitted line ln δ + α ln x over the bins of the fit, from ln x = 1 to the
-                // fit's upper end.
-                // In black over the points, with short ticks across it at the ends of the
-                // fitted range.
-                if let (true, Some((alpha, delta, xmax))) = (a.what == "tail", fit(col)) {
-                    let line = |u: f64| delta.ln() + alpha * u;
-                    let (u0, u1) = (1.0, xmax.ln());
-                    chart.draw_series(LineSeries::new(
-                        [u0, u1].map(|u| (u, line(u))),
-                        BLACK.stroke_width(1),
-                    ))?;
-                    let tick = 0.02 * (yhi - ylo);
-                    for u in [u0, u1] {
-                        chart.draw_series(LineSeries::new(
-                            [(u, line(u) - tick), (u, line(u) + tick)],
-                            BLACK.stroke_width(1),
-                        ))?;
-                    }
-                }
                 // On the log axis the bar runs from log(P − σ) to log(P + σ); one whose
                 // lower end is at or below zero reaches the bottom of the axis.
                 let bar = |&(x, y, e): &(f64, f64, f64)| {
@@ -953,8 +1079,27 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
                 chart.draw_series(ps.iter().filter(|p| p.2.is_finite()).map(bar).map(
                     |(x, lo, y, hi)| ErrorBar::new_vertical(x, lo, y, hi, color.stroke_width(1), 4),
                 ))?;
+                // The fitted line ln δ + α ln x over the bins of the fit, from ln x = 1 to the
+                // fit's upper end, in black over the points, with short ticks across it at
+                // the ends of the fitted range.
+                let fit = jobs[*ji].fits.get(*col).copied();
+                if let (true, Some((alpha, delta, xmax))) = (a.what == "tail", fit) {
+                    let line = |u: f64| delta.ln() + alpha * u;
+                    let (u0, u1) = (1.0, xmax.ln());
+                    chart.draw_series(LineSeries::new(
+                        [u0, u1].map(|u| (u, line(u))),
+                        BLACK.stroke_width(1),
+                    ))?;
+                    let tick = 0.02 * (yhi - ylo);
+                    for u in [u0, u1] {
+                        chart.draw_series(LineSeries::new(
+                            [(u, line(u) - tick), (u, line(u) + tick)],
+                            BLACK.stroke_width(1),
+                        ))?;
+                    }
+                }
             }
-            if cols.len() > 1 {
+            if series.len() > 1 {
                 // Where the curve leaves room: above the distribution's tails, between the
                 // wells of D(x), above the rising tail data.
                 let place = match a.what.as_str() {
@@ -974,7 +1119,7 @@ fn plot_curve(a: &PlotArgs, job: JobId) -> Result<ExitCode> {
         root.present()?;
         Ok(())
     })?;
-    eprintln!("wrote {}: {} of job {}", a.output.display(), a.what, job.0);
+    eprintln!("wrote {}: {} of {of_jobs}", a.output.display(), a.what);
     Ok(ExitCode::SUCCESS)
 }
 

@@ -247,7 +247,7 @@ mod refused {
             args.extend_from_slice(extra);
             let run = dir.sweep(&args);
             refused(&run);
-            assert!(run.stderr.contains("--job names one job"), "{run}");
+            assert!(run.stderr.contains("--job names the jobs"), "{run}");
             assert!(!dir.file("v.svg").exists());
         }
         // Nothing to draw: one line that says why.

@@ -127,6 +127,28 @@ fn draws_series_and_curves() {
             "{curve}"
         );
     }
+    // Several jobs' curves together: one panel a column, each job in its colour, named in
+    // the legend by what sets it apart; the title gives what they share.
+    let (code, err) = sweep(
+        &dir,
+        &["plot", "gr", "--job", "1", "--job", "2", "-o", "gr12.svg"],
+    );
+    assert_eq!(code, 0, "{err}");
+    let svg = std::fs::read_to_string(dir.join("gr12.svg")).unwrap();
+    let texts: Vec<&str> = svg.lines().map(str::trim).collect();
+    for text in ["gr of jobs 1, 2: g", "μ=0.1 (job 1)", "μ=1 (job 2)"] {
+        assert!(texts.contains(&text), "no {text} in {svg}");
+    }
+    assert!(
+        texts.iter().any(|t| t.starts_with("e=0.8 β0=0 φ=0.02")),
+        "{svg}"
+    );
+    let (code, err) = sweep(
+        &dir,
+        &["plot", "gr", "--job", "1", "--job", "1", "-o", "gr11.svg"],
+    );
+    assert_eq!((code, err.trim()), (2, "error: --job: job 1 given twice"));
+    assert!(!dir.join("gr11.svg").exists());
     // A curve of a run that was not steady says so, with the reason (job 4, of sweep q).
     let (code, err) = sweep(&dir, &["plot", "gr", "--job", "4", "-o", "gr4.svg"]);
     assert_eq!(code, 0, "{err}");
