@@ -45,6 +45,23 @@ fn tick_label(v: f64, lo: f64, hi: f64) -> String {
     format!("{v:.decimals$}")
 }
 
+/// The colour of series `i`: the Okabe–Ito colours told apart with every common colour
+/// blindness, without their yellow (unreadable on white), then grey, in turn.
+fn series_color(i: usize) -> RGBAColor {
+    const COLORS: [(u8, u8, u8); 8] = [
+        (0, 114, 178),
+        (213, 94, 0),
+        (0, 158, 115),
+        (204, 121, 167),
+        (230, 159, 0),
+        (86, 180, 233),
+        (0, 0, 0),
+        (136, 136, 136),
+    ];
+    let (r, g, b) = COLORS[i % COLORS.len()];
+    RGBColor(r, g, b).to_rgba()
+}
+
 /// The label of a tick at `u = log10 μ` on a log axis spanning `span` decades: over a decade
 /// or more, only the decades are labelled (the half-decade ticks in between would read as
 /// values of the data: 0.32 beside a μ of 0.3), each as the plain number (0.01, 0.1, 1, 10)
@@ -468,7 +485,7 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
         }
         let mut hollow: Vec<(f64, f64, bool, RGBAColor)> = Vec::new();
         for (i, (key, rows)) in series.iter().enumerate() {
-            let color = Palette99::pick(i).to_rgba();
+            let color = series_color(i);
             let label = if c.keys.is_empty() {
                 symbol(&a.what)
             } else {
@@ -993,8 +1010,7 @@ fn plot_curve(a: &PlotArgs, ids: &[JobId]) -> Result<ExitCode> {
                 .y_label_formatter(&y_fmt)
                 .draw()?;
             // Several jobs: a colour each; one job: a colour a column.
-            let color_of =
-                |ji: usize, ci: usize| Palette99::pick(if many { ji } else { ci }).to_rgba();
+            let color_of = |ji: usize, ci: usize| series_color(if many { ji } else { ci });
             for &(ji, m) in &means {
                 chart.draw_series(DashedLineSeries::new(
                     vec![(xlo, m), (xhi, m)],
