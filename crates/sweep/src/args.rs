@@ -32,7 +32,7 @@ pub enum Command {
     /// A statistic ± its standard error against a parameter, one series per combination of
     /// the other parameters that vary, replicas combined (with the error from their scatter).
     Query(QueryArgs),
-    /// Draw a statistic against a parameter (like query) or one job's curve, as SVG or PNG.
+    /// Draw a statistic against a parameter (like query) or jobs' curves, as SVG or PNG.
     Plot(PlotArgs),
     /// Every job with its sweeps, scene, state, attempts and results, for pandas.
     Export(ExportArgs),
@@ -155,7 +155,7 @@ pub struct QueryArgs {
 /// `sweep plot`.
 #[derive(Debug, Args)]
 pub struct PlotArgs {
-    /// A statistic (with --by), or a curve of one job (with --job): vdf, dev, tail, gr,
+    /// A statistic (with --by), or a curve of jobs (with --job): vdf, dev, tail, gr,
     /// corr.CxCx, profile, cells, evolution.
     pub what: String,
     /// The scene parameter on the horizontal axis of a statistic (log axis for mu; mu = inf
