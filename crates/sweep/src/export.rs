@@ -5,7 +5,8 @@
 //! Results are those of done jobs only (the partial statistics of unfinished jobs are not
 //! results). CSV has one row per job: the scene parameters, `observables` and `targets`
 //! (space-separated), and per statistic `X` the columns `X`, `X_stderr` and `X_blocks` (the
-//! diagnostics `steady`, `drift_z`, `tc_fraction` only `X`); an empty cell is a missing
+//! diagnostics `steady`, `drift_z`, `tc_fraction` and the tail fits' ends `tail_xmax.*` only
+//! `X`); an empty cell is a missing
 //! value. JSON is a list of job objects with the scene as stored and `results` keyed by
 //! statistic; with `--curves` each done job also has its `curves` (VDFs, g(r), … as stored)
 //! and its `series` (each statistic against run time).
@@ -89,7 +90,7 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode> {
             header.push("steady_reason".to_string());
             for name in &names {
                 header.push(name.clone());
-                if !DIAGNOSTICS.contains(&name.as_str()) {
+                if !value_only(name) {
                     header.push(format!("{name}_stderr"));
                     header.push(format!("{name}_blocks"));
                 }
@@ -126,7 +127,7 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode> {
                 for name in &names {
                     let s = mine.and_then(|r| r.iter().find(|s| &s.name == name));
                     row.push(s.map_or(String::new(), |s| csv_num(s.mean)));
-                    if !DIAGNOSTICS.contains(&name.as_str()) {
+                    if !value_only(name) {
                         row.push(s.map_or(String::new(), |s| csv_num(s.stderr)));
                         row.push(s.map_or(String::new(), |s| s.blocks.to_string()));
                     }
@@ -213,6 +214,13 @@ fn series_of(store: &granular_store::Store, job: JobId) -> Result<Value> {
         }));
     }
     Ok(serde_json::to_value(out)?)
+}
+
+/// Whether statistic `name` is written as its value alone, without `_stderr` and `_blocks`:
+/// the diagnostics and the observables that have no standard error (`tail_xmax.*`).
+fn value_only(name: &str) -> bool {
+    DIAGNOSTICS.contains(&name)
+        || granular_engine::Observable::from_name(name).is_ok_and(|o| !o.has_stderr())
 }
 
 /// Statistic names in a stable order: observables, diagnostics, then any other.

@@ -1,7 +1,8 @@
 //! `sweep plot`: the figures. `sweep plot STAT --by PARAM -o FILE.svg` draws the series of
 //! `sweep query` with error bars (a log axis for μ, μ = ∞ as a separate marker at the right);
-//! `sweep plot CURVE --job ID -o FILE.svg` draws one job's curve (`vdf` on a log scale against
-//! the Gaussian, `dev`, `tail`, `gr`, `corr.CxCx`, `profile`, `cells`, `evolution`).
+//! `sweep plot CURVE --job ID [--job ID …] -o FILE.svg` draws the curve of one or several jobs
+//! (`vdf` on a log scale against the Gaussian, `dev`, `tail`, `gr`, `corr.CxCx`, `profile`,
+//! `cells`, `evolution`).
 //!
 //! The figure is drawn as SVG (plotters), written as is for `.svg` or rendered to `.png` by
 //! resvg with the system's fonts; it is written to a temporary file and renamed, so a failed
@@ -46,7 +47,7 @@ fn tick_label(v: f64, lo: f64, hi: f64) -> String {
 }
 
 /// The colour of series `i`: the Okabe–Ito colours told apart with every common colour
-/// blindness, without their yellow (unreadable on white), then grey, in turn.
+/// blindness, without their yellow (unreadable on white), and grey; then others.
 fn series_color(i: usize) -> RGBAColor {
     const COLORS: [(u8, u8, u8); 8] = [
         (0, 114, 178),
@@ -58,8 +59,11 @@ fn series_color(i: usize) -> RGBAColor {
         (0, 0, 0),
         (136, 136, 136),
     ];
-    let (r, g, b) = COLORS[i % COLORS.len()];
-    RGBColor(r, g, b).to_rgba()
+    match COLORS.get(i) {
+        Some(&(r, g, b)) => RGBColor(r, g, b).to_rgba(),
+        // Past them, plotters' 99 distinct colours.
+        None => Palette99::pick(i).to_rgba(),
+    }
 }
 
 /// The label of a tick at `u = log10 μ` on a log axis spanning `span` decades: over a decade
@@ -341,10 +345,15 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
     let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
     // One value alone is drawn in the middle of an axis of some width (a decade on the log
     // axis), not of a span of rounding that no tick label can tell apart.
-    let (lo, hi) = if hi > lo {
+    // On the log axis, values within a decade of each other get a decade about their middle
+    // (ticks finer than that read alike: 0.30, 0.30, …).
+    let (lo, hi) = if log && hi - lo < 1.0 {
+        let mid = 0.5 * (lo + hi);
+        (mid - 0.5, mid + 0.5)
+    } else if hi > lo {
         (lo, hi)
     } else {
-        let w = if log { 1.0 } else { (0.2 * hi.abs()).max(0.1) };
+        let w = (0.2 * hi.abs()).max(0.1);
         (lo - 0.5 * w, hi + 0.5 * w)
     };
     let span = hi - lo;
@@ -736,8 +745,8 @@ fn load_curve(
     })
 }
 
-/// The scene parameters in the order a figure names them, then any other.
-fn ordered_params(jobs: &[JobCurve]) -> Vec<std::collections::BTreeMap<String, Param>> {
+/// The scene parameters of each job (none for a scene that does not parse).
+fn job_params(jobs: &[JobCurve]) -> Vec<std::collections::BTreeMap<String, Param>> {
     jobs.iter()
         .map(|j| {
             j.scene
@@ -751,7 +760,7 @@ fn ordered_params(jobs: &[JobCurve]) -> Vec<std::collections::BTreeMap<String, P
 /// For several jobs: what they share (the figure's title) and, for each, what sets it
 /// apart (its legend), as `name=value` in the order of the paper's symbols.
 fn shared_and_own(jobs: &[JobCurve]) -> (String, Vec<String>) {
-    let maps = ordered_params(jobs);
+    let maps = job_params(jobs);
     let first = ["e", "beta0", "mu", "phi", "shear", "n", "inertia", "seed"];
     let mut keys: Vec<String> = first.iter().map(|k| k.to_string()).collect();
     for m in &maps {
@@ -839,7 +848,7 @@ fn plot_curve(a: &PlotArgs, ids: &[JobId]) -> Result<ExitCode> {
             .filter(|g| !g.is_empty())
             .collect()
     };
-    let notes: Vec<String> = jobs
+    let mut notes: Vec<String> = jobs
         .iter()
         .filter_map(|j| {
             j.unsteady.as_ref().map(|why| {
@@ -851,6 +860,14 @@ fn plot_curve(a: &PlotArgs, ids: &[JobId]) -> Result<ExitCode> {
             })
         })
         .collect();
+    // At most four lines of them under the figure.
+    if notes.len() > 4 {
+        let more = notes.len() - 3;
+        notes.truncate(3);
+        notes.push(format!(
+            "and {more} more jobs not steady (sweep export gives why)"
+        ));
+    }
     render(&a.output, |root| {
         root.fill(&WHITE)?;
         // A run that was not steady says so under the figure, with the reason.
@@ -954,8 +971,19 @@ fn plot_curve(a: &PlotArgs, ids: &[JobId]) -> Result<ExitCode> {
             spannable(&name, x0, x1)?;
             spannable(&name, y0, y1)?;
             let (ypad, xpad) = (((y1 - y0) * 0.08).max(1e-9), ((x1 - x0) * 0.02).max(1e-9));
-            // The drawn axes.
-            let (ylo, yhi) = (y0 - ypad, y1 + ypad);
+            // The drawn axes. A legend (several series, or several jobs) sits in a band kept
+            // free above the data, ~18 px an entry of the panel's plotting height, so that it
+            // covers no point (at most half the panel).
+            let legend = many || series.len() > 1;
+            let entries = series.len() + usize::from(log_y);
+            let plot_h = (f64::from(area.dim_in_pixel().1) - 94.0).max(40.0);
+            let band = if legend {
+                ((entries as f64 * 18.0 + 14.0) / plot_h).min(0.5)
+            } else {
+                0.0
+            };
+            let (ylo, top) = (y0 - ypad, y1 + ypad);
+            let yhi = ylo + (top - ylo) / (1.0 - band);
             let (xlo, xhi) = (x0 - xpad, x1 + xpad);
             // Points beyond the axes (of D(x), the cells' empty bins) are left out, not
             // drawn at their edges.
@@ -994,11 +1022,14 @@ fn plot_curve(a: &PlotArgs, ids: &[JobId]) -> Result<ExitCode> {
                 "collisions_per_particle" => "collisions per particle".to_string(),
                 other => symbol(other),
             };
+            // No labels in the legend's band, which holds no data.
             let y_fmt = move |v: &f64| {
-                if log_y {
-                    decade_label(*v, yhi - ylo)
+                if *v > top {
+                    String::new()
+                } else if log_y {
+                    decade_label(*v, top - ylo)
                 } else {
-                    tick_label(*v, ylo, yhi)
+                    tick_label(*v, ylo, top)
                 }
             };
             let x_fmt = move |v: &f64| tick_label(*v, xlo, xhi);
@@ -1076,7 +1107,15 @@ fn plot_curve(a: &PlotArgs, ids: &[JobId]) -> Result<ExitCode> {
                             .map(|&(x, y, _)| Circle::new((x, y), 2, color.filled())),
                     )?
                     .label(label)
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 3, color.filled()));
+                    .legend(move |(x, y)| {
+                        let glyph: DynElement<'static, SVGBackend<'_>, (i32, i32)> = if dots {
+                            Circle::new((x + 10, y), 3, color.filled()).into_dyn()
+                        } else {
+                            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                                .into_dyn()
+                        };
+                        glyph
+                    });
                 // On the log axis the bar runs from log(P − σ) to log(P + σ); one whose
                 // lower end is at or below zero reaches the bottom of the axis.
                 let bar = |&(x, y, e): &(f64, f64, f64)| {
@@ -1115,18 +1154,10 @@ fn plot_curve(a: &PlotArgs, ids: &[JobId]) -> Result<ExitCode> {
                     }
                 }
             }
-            if series.len() > 1 {
-                // Where the curve leaves room: above the distribution's tails, between the
-                // wells of D(x), above the rising tail data.
-                let place = match a.what.as_str() {
-                    "vdf" => SeriesLabelPosition::UpperRight,
-                    "dev" => SeriesLabelPosition::UpperMiddle,
-                    "tail" => SeriesLabelPosition::UpperLeft,
-                    _ => SeriesLabelPosition::MiddleRight,
-                };
+            if legend {
                 chart
                     .configure_series_labels()
-                    .position(place)
+                    .position(SeriesLabelPosition::UpperRight)
                     .background_style(WHITE.mix(0.8))
                     .border_style(BLACK)
                     .draw()?;

@@ -23,7 +23,8 @@ fn draws_series_and_curves() {
         dir.join("g.json"),
         r#"{"version": 1, "name": "p", "base": {"n": 80, "phi": 0.02, "e": 0.8, "beta0": 0,
             "collisions": 300, "discard": 100},
-            "grid": {"mu": [0.1, 1, "inf"]}, "observables": ["T", "lambda", "vdf", "gr", "profile"]}"#,
+            "grid": {"mu": [0.1, 1, "inf"]},
+            "observables": ["T", "lambda", "vdf", "gr", "profile", "alpha.Cx", "delta.Cx"]}"#,
     )
     .unwrap();
     // Elastic smooth spheres under shear never reach a steady state (nothing dissipates the
@@ -157,6 +158,16 @@ fn draws_series_and_curves() {
         svg.contains("not steady: no dissipation under shear"),
         "{svg}"
     );
+    // The end of the tail fit exported as a value alone, having no standard error.
+    let out = Command::new(env!("CARGO_BIN_EXE_sweep"))
+        .args(["export", "--format", "csv"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let csv = String::from_utf8(out.stdout).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    assert!(header.contains(&"tail_xmax.Cx") && header.contains(&"alpha.Cx_stderr"));
+    assert!(!header.contains(&"tail_xmax.Cx_stderr"), "{header:?}");
     // The numbers behind the curves: `export --format json --curves`.
     let out = Command::new(env!("CARGO_BIN_EXE_sweep"))
         .args(["export", "--format", "json", "--curves"])

@@ -75,8 +75,9 @@ pub fn tail_xmax(mask: &[bool]) -> f64 {
     if mask.iter().filter(|&&m| m).count() < 3 {
         return f64::NAN;
     }
+    // (2k + 1) x_max / bins, the centre exactly rounded (5.05, not 5.050000000000001).
     match mask.iter().rposition(|&m| m) {
-        Some(k) => (k as f64 + 0.5) * bin_width(),
+        Some(k) => (2 * k + 1) as f64 * VDF_XMAX / VDF_BINS as f64,
         None => f64::NAN,
     }
 }
