@@ -117,18 +117,20 @@ impl Engine {
         };
         let tc_fraction =
             self.counters.tc_collisions as f64 / self.counters.collisions.max(1) as f64;
-        let steady_reason = steady_reason.or_else(|| {
-            (tc_fraction > TC_FRACTION_MAX).then(|| {
-                format!(
-                    "the TC model made {:.2}% of the collisions elastic (more than {}%): near \
-                     an inelastic collapse the numbers depend on tc = {}, not on the scene \
-                     alone",
-                    100.0 * tc_fraction,
-                    100.0 * TC_FRACTION_MAX,
-                    crate::params::fmt_value(self.scene.tc)
-                )
-            })
+        let tc_reason = (tc_fraction > TC_FRACTION_MAX).then(|| {
+            format!(
+                "the TC model made {:.2}% of the collisions elastic (more than {}%): near an \
+                 inelastic collapse the numbers depend on tc = {}, not on the scene alone",
+                100.0 * tc_fraction,
+                100.0 * TC_FRACTION_MAX,
+                crate::params::fmt_value(self.scene.tc)
+            )
         });
+        // Both reasons, where both hold: either alone would hide the other.
+        let steady_reason = match (steady_reason, tc_reason) {
+            (Some(a), Some(b)) => Some(format!("{a}; and {b}")),
+            (a, b) => a.or(b),
+        };
         let (energy_drift, momentum_drift) = self.conservation();
         Report {
             collisions_per_particle: self.collisions_per_particle(),

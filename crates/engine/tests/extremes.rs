@@ -28,6 +28,15 @@ fn strongly_inelastic_dense_gas_runs_through_collapse() {
         !r.steady && reason.contains("the TC model made"),
         "{reason}"
     );
+    // Without shear the gas also cools for ever: both reasons are given.
+    s.shear = 0.0;
+    let (_, r) = run(&s);
+    let reason = r.steady_reason.clone().unwrap_or_default();
+    assert!(
+        reason.starts_with("no shear to feed a dissipative gas")
+            && reason.contains("; and the TC model made"),
+        "{reason}"
+    );
 }
 
 /// The same gas without the TC model collapses (McNamara & Young): collisions come ever
