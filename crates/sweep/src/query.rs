@@ -283,9 +283,13 @@ pub(crate) fn collect(args: &QueryArgs) -> Result<Collected> {
     };
 
     let get = |p: &Point, k: &str| p.params.get(k).cloned().unwrap_or(Param::Auto);
+    // The settings of what a run measures that cannot change this statistic are no
+    // parameters of its rows: jobs that differ only in them ran one trajectory and gave it
+    // the same number (counted once, as repeats, below).
+    let unused = unused_settings(&args.stat);
     let others: Vec<String> = param_names()
         .into_iter()
-        .filter(|p| *p != by && p != "seed")
+        .filter(|p| *p != by && p != "seed" && !unused.contains(&p.as_str()))
         .collect();
     let varies = |k: &str| points.iter().any(|q| get(q, k) != get(&points[0], k));
     let keys: Vec<String> = others.iter().filter(|k| varies(k)).cloned().collect();
@@ -433,12 +437,31 @@ fn left_out(
             )
         };
         parts.push(format!(
-            "{what} (other observables or targets): each run is counted once, by its longest \
-             job (left out: {})",
+            "{what} (other observables, targets or sampling settings): each run is counted \
+             once, by its longest job (left out: {})",
             ids.join(", ")
         ));
     }
     Ok((!parts.is_empty()).then(|| parts.join("; ")))
+}
+
+/// The sampling settings that statistic `stat` does not depend on. None of them changes a
+/// trajectory; the velocity distributions' statistics (`kurtosis`, `alpha`, `delta`,
+/// `tail_xmax`) depend on `vdf_reference` and `stat_cells` (the cells of Eq. 17), the other
+/// statistics on none, and only curves on `profile_bins`, `gr_rmax` and `gr_dr`.
+fn unused_settings(stat: &str) -> &'static [&'static str] {
+    let head = stat.split_once('.').map_or(stat, |(h, _)| h);
+    if matches!(head, "kurtosis" | "alpha" | "delta" | "tail_xmax") {
+        &["profile_bins", "gr_rmax", "gr_dr"]
+    } else {
+        &[
+            "profile_bins",
+            "gr_rmax",
+            "gr_dr",
+            "vdf_reference",
+            "stat_cells",
+        ]
+    }
 }
 
 struct Output<'a> {

@@ -378,6 +378,44 @@ mod replicas {
     }
 }
 
+// Jobs that differ only in how the velocity distributions are sampled ran one trajectory:
+// one row for the statistics that do not depend on it, one per setting for those that do.
+mod sampling_settings {
+    use super::*;
+
+    #[test]
+    fn jobs_apart_only_in_the_vdf_reference_share_the_rows_of_what_it_does_not_touch() {
+        let dir = Dir::new("settings");
+        let a = grid("a", 200, 400, "0.1", 1).replace(
+            "[\"T\", \"lambda\"]",
+            "[\"T\", \"lambda\", \"kurtosis.Cx\"]",
+        );
+        let b = a.replace("\"name\": \"a\"", "\"name\": \"b\"").replace(
+            "\"discard\": 100",
+            "\"discard\": 100, \"vdf_reference\": \"cells\", \"stat_cells\": 2",
+        );
+        assert!(b.contains("\"cells\"") && b != a, "{b}");
+        for (name, text) in [("a.json", &a), ("b.json", &b)] {
+            dir.write(name, text);
+            dir.ok(&["plan", name]);
+        }
+        dir.ok(&["run", "--workers", "2"]);
+        let rows = |stat: &str| {
+            let q = dir.ok(&["query", stat, "--by", "mu", "--format", "csv"]);
+            (q.stdout.lines().count() - 1, q.stderr)
+        };
+        let (n, note) = rows("lambda");
+        assert_eq!(n, 1, "{note}");
+        assert!(
+            note.contains("1 job repeats the run of another job"),
+            "{note}"
+        );
+        let (n, note) = rows("kurtosis.Cx");
+        assert_eq!(n, 2, "{note}");
+        assert!(!note.contains("repeats"), "{note}");
+    }
+}
+
 // `sweep demo`: plan, run and query in one command.
 mod demo {
     use super::*;
