@@ -377,11 +377,7 @@ fn targets(v: &Value, path: &str) -> Result<Value, String> {
         ));
     };
     for (name, t) in map {
-        let scalars: Vec<String> = Observable::all()
-            .into_iter()
-            .filter(|o| !o.is_curve() && o.has_stderr())
-            .map(Observable::name)
-            .collect();
+        let scalars = Observable::target_names();
         if !scalars.contains(name) {
             return Err(format!(
                 "{path}.{name}: not a scalar observable with a standard error (known: {})",

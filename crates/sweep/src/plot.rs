@@ -521,6 +521,11 @@ fn plot_series(a: &PlotArgs, by: &str) -> Result<ExitCode> {
                 })
                 .filter(|p| p.1.is_finite())
                 .collect();
+            // A series with nothing to draw (θ of smooth spheres: not measured) has no place
+            // in the legend either.
+            if pts.is_empty() {
+                continue;
+            }
             let line: Vec<(f64, f64)> = pts.iter().filter(|p| !p.3).map(|p| (p.0, p.1)).collect();
             chart
                 .draw_series(LineSeries::new(line.clone(), color.stroke_width(2)))?
@@ -1024,7 +1029,7 @@ fn plot_curve(a: &PlotArgs, ids: &[JobId]) -> Result<ExitCode> {
             };
             // No labels in the legend's band, which holds no data.
             let y_fmt = move |v: &f64| {
-                if *v > top {
+                if *v > top + 1e-9 * (top - ylo) {
                     String::new()
                 } else if log_y {
                     decade_label(*v, top - ylo)

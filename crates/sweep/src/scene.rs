@@ -67,15 +67,22 @@ pub fn fnv1a128(bytes: &[u8]) -> u128 {
 }
 
 /// A short human label, e.g. `e=0.9 β0=0 μ=0.1 φ=0.01 N=500 seed=1`, with `γ=…` after `φ`
-/// when the shear rate is not the default 1 (`γ=0`: no shear).
+/// when the shear rate is not the default 1 (`γ=0`: no shear) and `𝓘=…` when the moment of
+/// inertia is not the default 2/5.
 pub fn label(scene: &Scene) -> String {
     let shear = if scene.shear == 1.0 {
         String::new()
     } else {
         format!(" γ={}", fmt_value(scene.shear))
     };
+    // The moment of inertia where it is not the solid sphere's 2/5, the default.
+    let inertia = if scene.inertia == Scene::new(2, 0.01, 1.0, -1.0, 0.0).inertia {
+        String::new()
+    } else {
+        format!(" 𝓘={}", fmt_value(scene.inertia))
+    };
     format!(
-        "e={} β0={} μ={} φ={}{shear} N={} seed={}",
+        "e={} β0={} μ={} φ={}{shear}{inertia} N={} seed={}",
         fmt_value(scene.e),
         fmt_value(scene.beta0),
         fmt_value(scene.mu),
@@ -253,6 +260,21 @@ mod tests {
         c.observables = vec![Observable::T, Observable::TailMax(Comp::Omz)];
         canonicalise(&mut c);
         assert!(c.observables.contains(&Observable::TailMax(Comp::Omz)));
+    }
+
+    /// The label names the shear rate and the moment of inertia only where they are not the
+    /// defaults.
+    #[test]
+    fn the_label_names_what_is_not_the_default() {
+        let mut s = Scene::new(500, 0.01, 0.9, 0.0, f64::INFINITY);
+        s.seed = 21;
+        assert_eq!(label(&s), "e=0.9 β0=0 μ=inf φ=0.01 N=500 seed=21");
+        s.inertia = 0.25;
+        s.shear = 0.0;
+        assert_eq!(
+            label(&s),
+            "e=0.9 β0=0 μ=inf φ=0.01 γ=0 𝓘=0.25 N=500 seed=21"
+        );
     }
 
     #[test]

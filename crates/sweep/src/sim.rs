@@ -42,8 +42,8 @@ pub fn scene_of(a: &SimArgs) -> Result<Scene, UsageError> {
         })?;
         if granular_engine::Observable::from_name(name).is_err() {
             return Err(UsageError(format!(
-                "invalid value '{t}' for --target: unknown observable \"{name}\" (known: {})",
-                granular_engine::Observable::names().join(", ")
+                "invalid value '{t}' for --target: unknown observable \"{name}\" (targets: {})",
+                granular_engine::Observable::target_names().join(", ")
             )));
         }
         if targets.insert(name.to_string(), v).is_some() {

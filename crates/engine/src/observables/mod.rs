@@ -198,6 +198,15 @@ impl Observable {
         Self::all().into_iter().map(Observable::name).collect()
     }
 
+    /// The names a target can take: the scalars with a standard error.
+    pub fn target_names() -> Vec<String> {
+        Self::all()
+            .into_iter()
+            .filter(|o| !o.is_curve() && o.has_stderr())
+            .map(Observable::name)
+            .collect()
+    }
+
     /// True for curves (histograms, profiles, correlations, evolution), false for scalars.
     pub fn is_curve(self) -> bool {
         use Observable::*;
