@@ -319,7 +319,7 @@ impl Scene {
         for (name, &target) in &self.targets {
             let o = Observable::from_name(name)
                 .map_err(|_| SceneError::UnknownObservable(name.clone()))?;
-            if o.is_curve() || !o.has_stderr() {
+            if !o.can_be_target() {
                 return Err(SceneError::OutOfRange {
                     field: "targets",
                     value: name.clone(),
@@ -392,15 +392,9 @@ impl Scene {
                 .keys()
                 .filter_map(|k| Observable::from_name(k).ok()),
         );
-        // A tail exponent comes with the upper end of its fit, on which it depends.
-        let tails: Vec<Observable> = list
-            .iter()
-            .filter_map(|o| match *o {
-                Observable::Alpha(c) | Observable::Delta(c) => Some(Observable::TailMax(c)),
-                _ => None,
-            })
-            .collect();
-        list.extend(tails);
+        // A tail exponent comes with the upper end of its fit (`Observable::implies`).
+        let implied: Vec<Observable> = list.iter().filter_map(|o| o.implies()).collect();
+        list.extend(implied);
         crate::observables::ObservableSet::from_slice(&list)
     }
 }

@@ -90,7 +90,7 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode> {
             header.push("steady_reason".to_string());
             for name in &names {
                 header.push(name.clone());
-                if !value_only(name) {
+                if outcome::has_stderr(name) {
                     header.push(format!("{name}_stderr"));
                     header.push(format!("{name}_blocks"));
                 }
@@ -127,7 +127,7 @@ pub fn run(args: &ExportArgs) -> Result<ExitCode> {
                 for name in &names {
                     let s = mine.and_then(|r| r.iter().find(|s| &s.name == name));
                     row.push(s.map_or(String::new(), |s| csv_num(s.mean)));
-                    if !value_only(name) {
+                    if outcome::has_stderr(name) {
                         row.push(s.map_or(String::new(), |s| csv_num(s.stderr)));
                         row.push(s.map_or(String::new(), |s| s.blocks.to_string()));
                     }
@@ -214,13 +214,6 @@ fn series_of(store: &granular_store::Store, job: JobId) -> Result<Value> {
         }));
     }
     Ok(serde_json::to_value(out)?)
-}
-
-/// Whether statistic `name` is written as its value alone, without `_stderr` and `_blocks`:
-/// the diagnostics and the observables that have no standard error (`tail_xmax.*`).
-fn value_only(name: &str) -> bool {
-    DIAGNOSTICS.contains(&name)
-        || granular_engine::Observable::from_name(name).is_ok_and(|o| !o.has_stderr())
 }
 
 /// Statistic names in a stable order: observables, diagnostics, then any other.

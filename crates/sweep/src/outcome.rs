@@ -10,7 +10,7 @@
 
 use std::collections::BTreeMap;
 
-use granular_engine::{Engine, Report, RESULTS_VERSION};
+use granular_engine::{Engine, Observable, Report, RESULTS_VERSION};
 use granular_store::{Curve, JobId, JobRow, JobState, Scalar, SeriesPoint, Store};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
@@ -22,6 +22,12 @@ pub const RUN_CURVE: &str = "run";
 
 /// Scalars written besides the observables.
 pub const DIAGNOSTICS: &[&str] = &["steady", "drift_z", "tc_fraction"];
+
+/// Whether stored statistic `name` has a standard error: not the diagnostics, nor the
+/// observables without one (`tail_xmax.*`).
+pub fn has_stderr(name: &str) -> bool {
+    !DIAGNOSTICS.contains(&name) && Observable::from_name(name).map_or(true, |o| o.has_stderr())
+}
 
 /// Every scalar of a report: the observables, then [`DIAGNOSTICS`] (unless the engine
 /// measured a statistic of the same name).

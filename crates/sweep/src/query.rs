@@ -544,9 +544,7 @@ impl Output<'_> {
         let mut right = vec![true; width + 7];
         right[width + 6] = false;
         let mut t = Table::new(self.columns(), right);
-        // Diagnostics and the tails' fit ranges have no standard error.
-        let no_stderr = DIAGNOSTICS.contains(&self.stat)
-            || Observable::from_name(self.stat).is_ok_and(|o| !o.has_stderr());
+        let no_stderr = !outcome::has_stderr(self.stat);
         let mut previous: Option<&[Param]> = None;
         for row in self.rows {
             if previous.is_some_and(|k| k != row.key.as_slice()) {

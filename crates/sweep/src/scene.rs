@@ -34,14 +34,10 @@ pub fn canonicalise(scene: &mut Scene) {
     );
     obs.sort();
     obs.dedup();
-    // The upper end of a tail fit comes with its `alpha` or `delta` (`Scene::observable_set`):
-    // named beside them it asks for nothing more, and leaves the job's identity as it was.
-    let implied = |c| obs.contains(&Observable::Alpha(c)) || obs.contains(&Observable::Delta(c));
-    let implied: Vec<Observable> = obs
-        .iter()
-        .copied()
-        .filter(|o| matches!(*o, Observable::TailMax(c) if implied(c)))
-        .collect();
+    // What another named observable brings with it (`Observable::implies`, measured by
+    // `Scene::observable_set`) asks for nothing more beside it, and leaves the job's identity
+    // as it was.
+    let implied: Vec<Observable> = obs.iter().filter_map(|o| o.implies()).collect();
     obs.retain(|o| !implied.contains(o));
     scene.observables = obs;
 }

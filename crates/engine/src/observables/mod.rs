@@ -198,13 +198,27 @@ impl Observable {
         Self::all().into_iter().map(Observable::name).collect()
     }
 
-    /// The names a target can take: the scalars with a standard error.
+    /// The names a target can take ([`Observable::can_be_target`]).
     pub fn target_names() -> Vec<String> {
         Self::all()
             .into_iter()
-            .filter(|o| !o.is_curve() && o.has_stderr())
+            .filter(|o| o.can_be_target())
             .map(Observable::name)
             .collect()
+    }
+
+    /// Whether a target standard error can stop a run on it: a scalar with a standard error.
+    pub fn can_be_target(self) -> bool {
+        !self.is_curve() && self.has_stderr()
+    }
+
+    /// What `self` brings with it unasked: the upper end of its fit for a tail exponent
+    /// (`alpha`, `delta`), on which it depends; nothing for any other.
+    pub fn implies(self) -> Option<Observable> {
+        match self {
+            Observable::Alpha(c) | Observable::Delta(c) => Some(Observable::TailMax(c)),
+            _ => None,
+        }
     }
 
     /// True for curves (histograms, profiles, correlations, evolution), false for scalars.
